@@ -1,0 +1,1 @@
+"""RASLS losses (TorchRL)."""

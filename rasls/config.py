@@ -1,0 +1,262 @@
+"""Validated configuration of the office world, its sensors, mapping, navigation and episodes.
+
+Every tunable number of the world lives here, with its unit in the field name or docstring. The
+dataclasses double as Hydra structured configs. Each one checks its values on construction and
+raises :class:`ConfigError` naming the field and the rule it broke.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, of the wrong kind, or out of range."""
+
+
+def _require(cond: bool, owner: str, name: str, rule: str, value: Any) -> None:
+    if not cond:
+        raise ConfigError(f"{owner}.{name} = {value!r}: {rule}")
+
+
+def _positive(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        _require(isinstance(value, (int, float)) and value > 0, type(obj).__name__, name,
+                 "must be a positive number", value)
+
+
+def _non_negative(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        _require(isinstance(value, (int, float)) and value >= 0, type(obj).__name__, name,
+                 "must be a non-negative number", value)
+
+
+def _unit_interval(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        _require(isinstance(value, (int, float)) and 0 <= value <= 1, type(obj).__name__, name,
+                 "must lie in [0, 1]", value)
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """A TurtleBot3 Waffle Pi sized differential-drive robot, moved kinematically as a unicycle."""
+
+    radius_m: float = 0.22
+    """Footprint radius (collision cylinder and costmap inflation)."""
+    body_height_m: float = 0.18
+    """Height of the collision cylinder (below the lidar)."""
+    max_linear_speed_mps: float = 0.26
+    max_angular_speed_radps: float = 1.82
+    control_period_s: float = 0.1
+    """Simulated time between two velocity commands (one control tick)."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "radius_m", "body_height_m", "max_linear_speed_mps",
+                  "max_angular_speed_radps", "control_period_s")
+
+
+@dataclass(frozen=True)
+class LidarConfig:
+    """A planar 2D lidar cast with pybullet ``rayTestBatch``."""
+
+    num_beams: int = 360
+    max_range_m: float = 3.5
+    min_range_m: float = 0.12
+    mount_height_m: float = 0.2
+    range_noise_std_m: float = 0.01
+    rate_hz: float = 5.0
+    """Scans per simulated second while driving."""
+
+    def __post_init__(self) -> None:
+        _require(isinstance(self.num_beams, int) and self.num_beams >= 4, "LidarConfig",
+                 "num_beams", "must be an integer >= 4", self.num_beams)
+        _positive(self, "max_range_m", "mount_height_m", "rate_hz")
+        _non_negative(self, "min_range_m", "range_noise_std_m")
+        _require(self.min_range_m < self.max_range_m, "LidarConfig", "min_range_m",
+                 "must be below max_range_m", self.min_range_m)
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """A forward-looking depth camera rendered with pybullet's CPU renderer."""
+
+    width_px: int = 96
+    height_px: int = 72
+    horizontal_fov_deg: float = 60.0
+    near_m: float = 0.1
+    far_m: float = 5.0
+    mount_height_m: float = 0.3
+    rate_hz: float = 2.0
+    """Frames per simulated second while driving."""
+
+    def __post_init__(self) -> None:
+        for name in ("width_px", "height_px"):
+            value = getattr(self, name)
+            _require(isinstance(value, int) and 8 <= value <= 1024, "CameraConfig", name,
+                     "must be an integer in [8, 1024]", value)
+        _require(0 < self.horizontal_fov_deg < 180, "CameraConfig", "horizontal_fov_deg",
+                 "must lie in (0, 180)", self.horizontal_fov_deg)
+        _positive(self, "near_m", "far_m", "mount_height_m", "rate_hz")
+        _require(self.near_m < self.far_m, "CameraConfig", "near_m", "must be below far_m",
+                 self.near_m)
+
+    @property
+    def vertical_fov_deg(self) -> float:
+        half_h = math.tan(math.radians(self.horizontal_fov_deg) / 2)
+        return math.degrees(2 * math.atan(half_h * self.height_px / self.width_px))
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """The segmentation-based detector and its noise model."""
+
+    min_pixels: int = 12
+    """Smallest visible object, in pixels, that is detected."""
+    max_depth_m: float = 4.0
+    """Objects farther than this are not detected."""
+    miss_rate: float = 0.0
+    """Probability that a visible object is not detected."""
+    false_detection_rate: float = 0.0
+    """Expected number of false detections per frame (Poisson)."""
+    box_jitter_px: float = 0.0
+    """Standard deviation of the image-box corner noise, in pixels."""
+    depth_jitter_m: float = 0.0
+    """Standard deviation of the depth noise, in metres."""
+    confidence: float = 0.9
+    """Confidence reported for a true detection."""
+
+    def __post_init__(self) -> None:
+        _require(isinstance(self.min_pixels, int) and self.min_pixels >= 1, "DetectorConfig",
+                 "min_pixels", "must be an integer >= 1", self.min_pixels)
+        _positive(self, "max_depth_m")
+        _unit_interval(self, "miss_rate", "confidence")
+        _non_negative(self, "false_detection_rate", "box_jitter_px", "depth_jitter_m")
+
+
+@dataclass(frozen=True)
+class MappingConfig:
+    """The log-odds occupancy grid and its trinary belief."""
+
+    resolution_m: float = 0.05
+    log_odds_hit: float = 0.85
+    log_odds_miss: float = -0.4
+    log_odds_min: float = -2.0
+    log_odds_max: float = 3.5
+    free_threshold: float = -0.3
+    """A cell with log-odds below this is FREE."""
+    occupied_threshold: float = 0.6
+    """A cell with log-odds above this is OCCUPIED."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "resolution_m", "log_odds_hit", "log_odds_max")
+        _require(self.log_odds_miss < 0, "MappingConfig", "log_odds_miss", "must be negative",
+                 self.log_odds_miss)
+        _require(self.log_odds_min < 0, "MappingConfig", "log_odds_min", "must be negative",
+                 self.log_odds_min)
+        _require(self.log_odds_min <= self.free_threshold < 0, "MappingConfig",
+                 "free_threshold", "must lie in [log_odds_min, 0)", self.free_threshold)
+        _require(0 < self.occupied_threshold <= self.log_odds_max, "MappingConfig",
+                 "occupied_threshold", "must lie in (0, log_odds_max]", self.occupied_threshold)
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """Global A* planning on the inflated belief and the path follower."""
+
+    inflation_margin_m: float = 0.05
+    """Clearance kept beyond the robot radius around occupied cells."""
+    unknown_is_free: bool = False
+    """Whether A* may plan through unknown cells (optimistic planning)."""
+    goal_tolerance_m: float = 0.15
+    lookahead_m: float = 0.4
+    """Pure-pursuit lookahead distance along the path."""
+    heading_tolerance_rad: float = 0.6
+    """Above this heading error the robot turns in place before driving."""
+    replan_period_s: float = 1.0
+    """Simulated time between two global replans."""
+    timeout_s: float = 120.0
+    """A navigation that has not arrived after this much simulated time fails."""
+    goal_snap_radius_m: float = 0.5
+    """A goal inside an obstacle moves to the nearest free cell within this radius."""
+
+    def __post_init__(self) -> None:
+        _non_negative(self, "inflation_margin_m", "goal_snap_radius_m")
+        _positive(self, "goal_tolerance_m", "lookahead_m", "heading_tolerance_rad",
+                  "replan_period_s", "timeout_s")
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """Episode budget and termination."""
+
+    max_decision_steps: int = 64
+    success_coverage: float = 0.95
+    crash_after_failures: int = 2
+    """Consecutive failed navigations that end the episode as a crash."""
+
+    def __post_init__(self) -> None:
+        _require(isinstance(self.max_decision_steps, int) and self.max_decision_steps >= 1,
+                 "EpisodeConfig", "max_decision_steps", "must be an integer >= 1",
+                 self.max_decision_steps)
+        _require(0 < self.success_coverage <= 1, "EpisodeConfig", "success_coverage",
+                 "must lie in (0, 1]", self.success_coverage)
+        _require(isinstance(self.crash_after_failures, int) and self.crash_after_failures >= 1,
+                 "EpisodeConfig", "crash_after_failures", "must be an integer >= 1",
+                 self.crash_after_failures)
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Everything the waypoint environment needs besides the scene."""
+
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    lidar: LidarConfig = field(default_factory=LidarConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    mapping: MappingConfig = field(default_factory=MappingConfig)
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+
+
+T = TypeVar("T")
+
+
+def from_mapping(cls: type[T], values: Mapping[str, Any] | None, where: str = "") -> T:
+    """Build config ``cls`` from a (possibly nested) mapping, refusing unknown keys by name.
+
+    Example:
+        >>> from_mapping(WorldConfig, {"lidar": {"max_range_m": 5.0}}).lidar.max_range_m
+        5.0
+    """
+    values = dict(values or {})
+    where = where or cls.__name__
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {unknown}; known: {sorted(fields)}")
+    kwargs: dict[str, Any] = {}
+    for name, value in values.items():
+        ftype = fields[name].type
+        sub = _CONFIG_CLASSES.get(ftype if isinstance(ftype, str) else getattr(ftype, "__name__", ""))
+        if sub is not None and isinstance(value, Mapping):
+            kwargs[name] = from_mapping(sub, value, f"{where}.{name}")
+        else:
+            kwargs[name] = value
+    try:
+        return cls(**kwargs)
+    except TypeError as err:
+        raise ConfigError(f"{where}: {err}") from err
+
+
+_CONFIG_CLASSES: dict[str, type] = {
+    c.__name__: c
+    for c in (RobotConfig, LidarConfig, CameraConfig, DetectorConfig, MappingConfig,
+              NavigationConfig, EpisodeConfig, WorldConfig)
+}

@@ -1,0 +1,1 @@
+"""RASLS observation and reward transforms (TorchRL)."""
