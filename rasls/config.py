@@ -153,6 +153,9 @@ class MappingConfig:
     """A cell with log-odds below this is FREE."""
     occupied_threshold: float = 0.6
     """A cell with log-odds above this is OCCUPIED."""
+    map_size_m: tuple[float, float] = (16.0, 16.0)
+    """Extent (x, y) of the belief map laid from the scene's minimum corner; fixed so that every
+    scene of a training set gives observations of one shape. A larger scene is refused."""
 
     def __post_init__(self) -> None:
         _positive(self, "resolution_m", "log_odds_hit", "log_odds_max")
@@ -164,6 +167,9 @@ class MappingConfig:
                  "free_threshold", "must lie in [log_odds_min, 0)", self.free_threshold)
         _require(0 < self.occupied_threshold <= self.log_odds_max, "MappingConfig",
                  "occupied_threshold", "must lie in (0, log_odds_max]", self.occupied_threshold)
+        _require(len(self.map_size_m) == 2 and all(v > 0 for v in self.map_size_m),
+                 "MappingConfig", "map_size_m", "must be two positive lengths (x, y)",
+                 self.map_size_m)
 
 
 @dataclass(frozen=True)
@@ -180,7 +186,8 @@ class NavigationConfig:
     heading_tolerance_rad: float = 0.6
     """Above this heading error the robot turns in place before driving."""
     replan_period_s: float = 1.0
-    """Simulated time between two global replans."""
+    """Simulated time between two checks of the rest of the path against the map; the path is
+    replanned when newly mapped obstacles block it."""
     timeout_s: float = 120.0
     """A navigation that has not arrived after this much simulated time fails."""
     goal_snap_radius_m: float = 0.5
@@ -200,6 +207,8 @@ class EpisodeConfig:
     success_coverage: float = 0.95
     crash_after_failures: int = 2
     """Consecutive failed navigations that end the episode as a crash."""
+    episodes_per_scene: int = 5
+    """With several scenes, the environment moves to the next one after this many episodes."""
 
     def __post_init__(self) -> None:
         _require(isinstance(self.max_decision_steps, int) and self.max_decision_steps >= 1,
@@ -207,9 +216,10 @@ class EpisodeConfig:
                  self.max_decision_steps)
         _require(0 < self.success_coverage <= 1, "EpisodeConfig", "success_coverage",
                  "must lie in (0, 1]", self.success_coverage)
-        _require(isinstance(self.crash_after_failures, int) and self.crash_after_failures >= 1,
-                 "EpisodeConfig", "crash_after_failures", "must be an integer >= 1",
-                 self.crash_after_failures)
+        for name in ("crash_after_failures", "episodes_per_scene"):
+            value = getattr(self, name)
+            _require(isinstance(value, int) and value >= 1, "EpisodeConfig", name,
+                     "must be an integer >= 1", value)
 
 
 @dataclass(frozen=True)

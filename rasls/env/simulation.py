@@ -1,0 +1,167 @@
+"""One robot in one office: world, sensors, SLAM and the semantic layer, advanced tick by tick.
+
+:class:`OfficeSimulation` is everything below the decision level. The navigator drives it with
+velocity commands (:meth:`OfficeSimulation.tick`); it senses at the configured rates on the way and
+keeps the belief map, the semantic layer and the episode's ground-truth bookkeeping (true path
+length, simulated time, coverage).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rasls.config import WorldConfig
+from rasls.mapping.cells import FREE
+from rasls.mapping.grid import GridGeometry
+from rasls.mapping.semantic import SemanticLayer
+from rasls.mapping.slam import OracleSlam, SlamBackend
+from rasls.navigation.costmap import inflate
+from rasls.scene.model import SEMANTIC_CLASSES, Scene
+from rasls.scene.raster import GroundTruthRaster, rasterize_scene
+from rasls.sim.camera import DepthCamera
+from rasls.sim.detector import Detection, Detector, SegmentationDetector
+from rasls.sim.lidar import Lidar
+from rasls.sim.world import OfficeWorld
+
+
+def map_grid_for(scene: Scene, config: WorldConfig) -> GridGeometry:
+    """The belief map's grid: ``map_size_m`` from the scene's minimum corner.
+
+    Raises:
+        ValueError: the scene does not fit in ``map_size_m``.
+    """
+    (x0, y0), _ = scene.bounds
+    size_x, size_y = config.mapping.map_size_m
+    scene_x, scene_y = scene.size_m
+    if scene_x > size_x + 1e-9 or scene_y > size_y + 1e-9:
+        raise ValueError(
+            f"scene {scene.name!r} is {scene_x:.2f} x {scene_y:.2f} m, larger than the map "
+            f"(mapping.map_size_m = {size_x} x {size_y} m)"
+        )
+    return GridGeometry.from_bounds(((x0, y0), (x0 + size_x, y0 + size_y)),
+                                    config.mapping.resolution_m)
+
+
+def relative_motion(before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """Odometry ``(dx, dy, dyaw)`` of ``after`` in the robot frame of ``before``."""
+    c, s = math.cos(before[2]), math.sin(before[2])
+    dx, dy = after[0] - before[0], after[1] - before[1]
+    dyaw = math.atan2(math.sin(after[2] - before[2]), math.cos(after[2] - before[2]))
+    return np.array([c * dx + s * dy, -s * dx + c * dy, dyaw])
+
+
+class OfficeSimulation:
+    """A robot exploring ``scene``: sensing, mapping and ground truth, one control tick at a time.
+
+    Args:
+        scene: the office.
+        config: robot, sensors, mapping and navigation settings.
+        rng: randomness for sensor noise and the detector.
+        detector: replaces the default :class:`SegmentationDetector` (a trained network, say).
+        slam: replaces the default :class:`OracleSlam`.
+    """
+
+    def __init__(self, scene: Scene, config: WorldConfig, rng: np.random.Generator,
+                 detector: Detector | None = None, slam: SlamBackend | None = None) -> None:
+        self.scene = scene
+        self.config = config
+        self.rng = rng
+        self.grid = map_grid_for(scene, config)
+        self.world = OfficeWorld(scene, config.robot)
+        self.lidar = Lidar(self.world, config.lidar)
+        self.camera = DepthCamera(self.world, config.camera)
+        self.detector = detector or SegmentationDetector(self.world.body_labels, config.detector)
+        self.slam = slam or OracleSlam(self.grid, config.mapping)
+        self.semantic = SemanticLayer(self.grid, num_classes=len(SEMANTIC_CLASSES))
+        self.ground_truth = rasterize_scene(
+            scene, resolution_m=config.mapping.resolution_m,
+            lidar_height_m=config.lidar.mount_height_m, robot_radius_m=config.robot.radius_m,
+        )
+        self._reachable = self._on_map_grid(self.ground_truth)
+        self._reachable_count = max(int(self._reachable.sum()), 1)
+        self.reset()
+
+    def _on_map_grid(self, raster: GroundTruthRaster) -> np.ndarray:
+        """The raster's reachable-free mask laid on the (larger) belief grid."""
+        mask = np.zeros(self.grid.shape, dtype=bool)
+        h, w = raster.reachable_free.shape
+        h, w = min(h, self.grid.height_cells), min(w, self.grid.width_cells)
+        mask[:h, :w] = raster.reachable_free[:h, :w]
+        return mask
+
+    # ------------------------------------------------------------------ episode
+    def reset(self) -> None:
+        """Back to the start pose with empty maps, then one scan and one camera frame."""
+        start = self.scene.robot_start
+        self.world.set_robot_pose(np.array([start.x, start.y, start.yaw]))
+        self.world.time_s = 0.0
+        self.slam.reset(self.world.robot_pose)
+        self.semantic.reset()
+        self.path_length_m = 0.0
+        self.collisions = 0
+        self.detections: list[Detection] = []
+        self._last_odometry_pose = self.world.robot_pose
+        self._next_scan_s = 0.0
+        self._next_frame_s = 0.0
+        self._sense()
+
+    def _sense(self) -> None:
+        """Scan and/or capture when their periods have elapsed."""
+        now = self.world.time_s
+        if now + 1e-9 >= self._next_scan_s:
+            true_pose = self.world.robot_pose
+            odometry = relative_motion(self._last_odometry_pose, true_pose)
+            self._last_odometry_pose = true_pose
+            self.slam.update(odometry, self.lidar.scan(self.rng), true_pose=true_pose)
+            self._next_scan_s = now + 1.0 / self.config.lidar.rate_hz
+        if now + 1e-9 >= self._next_frame_s:
+            found = self.detector.detect(self.camera.capture(), self.rng)
+            for detection in found:
+                self.semantic.add_footprint(detection.class_index, detection.footprint_xy)
+            self.detections.extend(found)
+            self._next_frame_s = now + 1.0 / self.config.camera.rate_hz
+
+    def tick(self, linear_mps: float, angular_radps: float) -> bool:
+        """One control period at the commanded velocities; returns whether it collided."""
+        before = self.world.robot_pose
+        result = self.world.drive(linear_mps, angular_radps, self.config.robot.control_period_s)
+        self.path_length_m += math.hypot(result.pose[0] - before[0], result.pose[1] - before[1])
+        self.collisions += int(result.collided)
+        self._sense()
+        return result.collided
+
+    # ------------------------------------------------------------------ views
+    @property
+    def time_s(self) -> float:
+        """Simulated time since the episode started."""
+        return self.world.time_s
+
+    @property
+    def true_pose(self) -> np.ndarray:
+        return self.world.robot_pose
+
+    @property
+    def pose_estimate(self) -> np.ndarray:
+        """The SLAM pose the robot navigates by."""
+        return self.slam.pose
+
+    def belief(self) -> np.ndarray:
+        """The trinary belief map (``uint8`` H x W of UNKNOWN / FREE / OCCUPIED)."""
+        return self.slam.belief()
+
+    def blocked(self) -> np.ndarray:
+        """Cells the navigator must avoid: the belief's obstacles and the detected furniture
+        footprints, inflated by the robot radius and margin; unknown cells unless configured."""
+        nav = self.config.navigation
+        return inflate(self.belief(), self.grid, self.config.robot.radius_m, nav.inflation_margin_m,
+                       unknown_is_free=nav.unknown_is_free, extra_obstacles=self.semantic.bits > 0)
+
+    def coverage(self, belief: np.ndarray | None = None) -> float:
+        """Known-free cells over the reachable free cells of the ground truth (both on the map)."""
+        belief = self.belief() if belief is None else belief
+        return float(np.count_nonzero((belief == FREE) & self._reachable)) / self._reachable_count
+
+    def close(self) -> None:
+        self.world.close()

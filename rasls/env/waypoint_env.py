@@ -1,0 +1,205 @@
+"""The bare waypoint environment: the robot drives to a waypoint and maps on the way."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from rasls.config import WorldConfig
+from rasls.env.simulation import OfficeSimulation, map_grid_for
+from rasls.mapping.cells import FREE, OCCUPIED
+from rasls.navigation.navigator import NavigationResult, NavigationStatus, Navigator
+from rasls.scene.model import SEMANTIC_CLASSES, Scene
+from rasls.sim.detector import Detector
+
+
+class RASLSEnv(EnvBase):
+    """A robot exploring an unknown office, one waypoint at a time (TorchRL ``EnvBase``).
+
+    Each step plans an A* path on the robot's inflated belief map to the waypoint and follows it
+    with the kinematic robot, scanning with the lidar and detecting objects with the depth camera on
+    the way, until it arrives or the navigation fails. The environment knows nothing of graphs:
+    graph observations, semantic codes and the paper's reward terms are TorchRL transforms.
+
+    ## Action space
+    ``action``: ``float32 [2]``, the waypoint ``(x, y)`` in metres, bounded by the map. A waypoint
+    inside an obstacle is moved to the nearest free cell within ``navigation.goal_snap_radius_m``;
+    one outside the scene, unreachable, or in an obstacle fails the step's navigation.
+
+    ## Observation space
+    - ``belief``: ``uint8 [H, W]`` trinary map (``rasls.mapping.UNKNOWN / FREE / OCCUPIED``) at
+      ``mapping.resolution_m``; row = y, column = x from the scene's minimum corner.
+    - ``semantic``: ``uint8 [H, W]`` per-cell class bits (bit i = ``SEMANTIC_CLASSES[i]`` detected
+      there).
+    - ``pose``: ``float32 [3]`` the SLAM pose ``(x_m, y_m, yaw_rad)``.
+    - ``travel_m``, ``elapsed_s``: ``float32 [1]`` distance driven and simulated time of this step.
+    - ``episode_travel_m``, ``episode_time_s``: ``float32 [1]`` the same since the episode began.
+    - ``collision``, ``nav_failed``: ``bool [1]`` this step's navigation collided / did not reach.
+    - ``nav_status``: ``int64 [1]`` a :class:`NavigationStatus` code.
+    - ``coverage``: ``float32 [1]`` known-free share of the reachable free area (ground truth).
+
+    ## Rewards
+    ``reward``: ``float32 [1]``, the newly known free area of this step in square metres (the raw,
+    unfiltered map gain). The paper's reward terms are transforms (``rasls.transforms``) that write
+    their own keys.
+
+    ## Episode end
+    - ``terminated`` on success (coverage ≥ ``episode.success_coverage``) or on a crash
+      (``episode.crash_after_failures`` consecutive failed navigations);
+    - ``truncated`` after ``episode.max_decision_steps`` steps.
+
+    ## Scenes
+    ``scenes`` is one scene or a list; with several, the environment moves to the next after every
+    ``episode.episodes_per_scene`` episodes. All must fit in ``mapping.map_size_m``.
+
+    Example:
+        >>> from rasls.scene.embedded import load_embedded
+        >>> env = RASLSEnv(load_embedded("val")[0])
+        >>> td = env.reset(seed=0)
+        >>> td["belief"].shape == env.map_shape
+        True
+    """
+
+    batch_locked = True
+
+    def __init__(self, scenes: Scene | Sequence[Scene], config: WorldConfig | None = None,
+                 detector: Detector | None = None, device: str | torch.device = "cpu") -> None:
+        super().__init__(device=device, batch_size=torch.Size([]))
+        self.scenes: list[Scene] = [scenes] if isinstance(scenes, Scene) else list(scenes)
+        if not self.scenes:
+            raise ValueError("RASLSEnv needs at least one scene")
+        self.world_config = config or WorldConfig()
+        grids = [map_grid_for(s, self.world_config) for s in self.scenes]
+        self.map_shape = grids[0].shape
+        self._detector = detector
+        self._rng = np.random.default_rng()
+        self._episode = 0
+        self._scene_index = 0
+        self.sim: OfficeSimulation | None = None
+        self.navigator = Navigator(self.world_config.robot, self.world_config.navigation)
+        self.last_navigation: NavigationResult | None = None
+        self._make_specs(grids[0])
+
+    # ------------------------------------------------------------------ specs
+    def _make_specs(self, grid) -> None:
+        h, w = self.map_shape
+        x0, y0 = grid.origin_x_m, grid.origin_y_m
+        sx, sy = grid.size_m
+        scalar = {"shape": (1,), "dtype": torch.float32}
+        self.observation_spec = Composite(
+            belief=Bounded(0, OCCUPIED, shape=(h, w), dtype=torch.uint8),
+            semantic=Bounded(0, 2 ** len(SEMANTIC_CLASSES) - 1, shape=(h, w), dtype=torch.uint8),
+            pose=Unbounded(shape=(3,), dtype=torch.float32),
+            travel_m=Unbounded(**scalar),
+            elapsed_s=Unbounded(**scalar),
+            episode_travel_m=Unbounded(**scalar),
+            episode_time_s=Unbounded(**scalar),
+            coverage=Bounded(0.0, 1.0, **scalar),
+            collision=Categorical(2, shape=(1,), dtype=torch.bool),
+            nav_failed=Categorical(2, shape=(1,), dtype=torch.bool),
+            nav_status=Categorical(len(NavigationStatus), shape=(1,), dtype=torch.int64),
+        )
+        self.action_spec = Bounded(
+            low=torch.tensor([x0, y0], dtype=torch.float32),
+            high=torch.tensor([x0 + sx, y0 + sy], dtype=torch.float32),
+            shape=(2,), dtype=torch.float32,
+        )
+        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
+        self.done_spec = Composite(
+            done=Categorical(2, shape=(1,), dtype=torch.bool),
+            terminated=Categorical(2, shape=(1,), dtype=torch.bool),
+            truncated=Categorical(2, shape=(1,), dtype=torch.bool),
+        )
+
+    # ------------------------------------------------------------------ episode
+    @property
+    def scene(self) -> Scene:
+        return self.scenes[self._scene_index]
+
+    def _set_seed(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
+        self._episode = 0
+        self._scene_index = 0
+
+    def _simulation_for_episode(self) -> OfficeSimulation:
+        per_scene = self.world_config.episode.episodes_per_scene
+        index = (self._episode // per_scene) % len(self.scenes)
+        if self.sim is None or index != self._scene_index:
+            if self.sim is not None:
+                self.sim.close()
+            self._scene_index = index
+            self.sim = OfficeSimulation(self.scene, self.world_config, self._rng, self._detector)
+        else:
+            self.sim.rng = self._rng
+            self.sim.reset()
+        return self.sim
+
+    def _observation(self, sim: OfficeSimulation, nav: NavigationResult | None,
+                     belief: np.ndarray) -> dict[str, torch.Tensor]:
+        travel = nav.path_length_m if nav else 0.0
+        elapsed = nav.duration_s if nav else 0.0
+        status = nav.status if nav else NavigationStatus.REACHED
+        return {
+            "belief": torch.from_numpy(belief.copy()),
+            "semantic": torch.from_numpy(sim.semantic.bits.astype(np.uint8)),
+            "pose": torch.tensor(sim.pose_estimate, dtype=torch.float32),
+            "travel_m": torch.tensor([travel], dtype=torch.float32),
+            "elapsed_s": torch.tensor([elapsed], dtype=torch.float32),
+            "episode_travel_m": torch.tensor([sim.path_length_m], dtype=torch.float32),
+            "episode_time_s": torch.tensor([sim.time_s], dtype=torch.float32),
+            "coverage": torch.tensor([sim.coverage(belief)], dtype=torch.float32),
+            "collision": torch.tensor([status == NavigationStatus.COLLISION]),
+            "nav_failed": torch.tensor([status != NavigationStatus.REACHED]),
+            "nav_status": torch.tensor([int(status)], dtype=torch.int64),
+        }
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        sim = self._simulation_for_episode()
+        self._episode += 1
+        self._steps = 0
+        self._consecutive_failures = 0
+        self.last_navigation = None
+        self._belief = sim.belief()
+        out = self._observation(sim, None, self._belief)
+        out.update(done=torch.tensor([False]), terminated=torch.tensor([False]),
+                   truncated=torch.tensor([False]))
+        return TensorDict(out, batch_size=self.batch_size, device=self.device)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        sim = self.sim
+        assert sim is not None, "reset() must be called before step()"
+        goal = tensordict["action"].detach().cpu().numpy().astype(np.float64)
+        if not np.all(np.isfinite(goal)):
+            raise ValueError(f"RASLSEnv: the waypoint must be finite metres, got {goal.tolist()}")
+        free_before = int(np.count_nonzero(self._belief == FREE))
+        nav = self.navigator.navigate(sim, goal)
+        self.last_navigation = nav
+        self._steps += 1
+        self._consecutive_failures = 0 if nav.reached else self._consecutive_failures + 1
+        belief = sim.belief()
+        new_free_m2 = (int(np.count_nonzero(belief == FREE)) - free_before) * sim.grid.cell_area_m2
+        self._belief = belief
+        out = self._observation(sim, nav, belief)
+        episode = self.world_config.episode
+        success = float(out["coverage"]) >= episode.success_coverage
+        crashed = self._consecutive_failures >= episode.crash_after_failures
+        terminated = success or crashed
+        truncated = (not terminated) and self._steps >= episode.max_decision_steps
+        out.update(
+            reward=torch.tensor([new_free_m2], dtype=torch.float32),
+            done=torch.tensor([terminated or truncated]),
+            terminated=torch.tensor([terminated]),
+            truncated=torch.tensor([truncated]),
+        )
+        return TensorDict(out, batch_size=self.batch_size, device=self.device)
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        if self.sim is not None:
+            self.sim.close()
+            self.sim = None
+        super().close(raise_if_closed=raise_if_closed)

@@ -1,0 +1,152 @@
+"""Drive to a waypoint: global A* on the inflated belief, a path follower, replanning, a timeout."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from rasls.config import NavigationConfig, RobotConfig
+from rasls.mapping.grid import GridGeometry
+from rasls.navigation.follower import PathFollower
+from rasls.navigation.planner import plan_path
+
+
+class NavigationStatus(enum.IntEnum):
+    """How a navigation ended. ``REACHED`` is the only success."""
+
+    REACHED = 0
+    COLLISION = 1
+    UNREACHABLE = 2
+    TIMEOUT = 3
+    GOAL_IN_OBSTACLE = 4
+    GOAL_OUTSIDE_MAP = 5
+
+    @classmethod
+    def from_plan_reason(cls, reason: str) -> NavigationStatus:
+        return {"goal_in_obstacle": cls.GOAL_IN_OBSTACLE,
+                "goal_outside_map": cls.GOAL_OUTSIDE_MAP}.get(reason, cls.UNREACHABLE)
+
+
+class MobileBase(Protocol):
+    """What the navigator drives: a robot that senses and maps while it moves."""
+
+    grid: GridGeometry
+
+    @property
+    def time_s(self) -> float: ...
+
+    @property
+    def pose_estimate(self) -> np.ndarray: ...
+
+    @property
+    def true_pose(self) -> np.ndarray: ...
+
+    def blocked(self) -> np.ndarray: ...
+
+    def tick(self, linear_mps: float, angular_radps: float) -> bool: ...
+
+
+@dataclass
+class NavigationResult:
+    """The outcome of one navigation to a waypoint.
+
+    Attributes:
+        status: how it ended.
+        trajectory: ``[T, 3]`` true poses ``(x_m, y_m, yaw_rad)``, first = where it started.
+        path_length_m: length of the executed trajectory (true poses).
+        duration_s: simulated time spent, including turning and planning-free waiting.
+        planned_path_xy: the last global plan ``[n, 2]`` in metres (empty when none was found).
+        replans: how many times the global path was recomputed after the first plan.
+    """
+
+    status: NavigationStatus
+    trajectory: np.ndarray
+    path_length_m: float
+    duration_s: float
+    planned_path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    replans: int = 0
+
+    @property
+    def reached(self) -> bool:
+        return self.status == NavigationStatus.REACHED
+
+    @property
+    def collided(self) -> bool:
+        return self.status == NavigationStatus.COLLISION
+
+
+def _path_blocked(path_xy: np.ndarray, blocked: np.ndarray, grid: GridGeometry,
+                  skip_m: float) -> bool:
+    """Whether any cell along the remaining path (after the first ``skip_m``) is blocked."""
+    if len(path_xy) < 2:
+        return False
+    seg = np.diff(path_xy, axis=0)
+    lengths = np.linalg.norm(seg, axis=1)
+    step = grid.resolution_m / 2
+    counts = np.maximum(np.ceil(lengths / step).astype(int), 1)
+    t = np.concatenate([np.arange(n) / n for n in counts])
+    index = np.repeat(np.arange(len(seg)), counts)
+    points = path_xy[index] + seg[index] * t[:, None]
+    travelled = np.concatenate([[0.0], np.cumsum(lengths)])[index] + lengths[index] * t
+    points = points[travelled >= skip_m]
+    cells = grid.world_to_cell(points)
+    inside = grid.contains_cell(cells)
+    return bool(blocked[cells[inside, 0], cells[inside, 1]].any())
+
+
+class Navigator:
+    """Plans on the base's inflated belief and follows the plan until arrival or failure.
+
+    The plan is recomputed every ``replan_period_s`` of simulated time and whenever newly mapped
+    obstacles block the rest of the path; a navigation fails on a collision, when no plan exists
+    (unreachable goal, goal in an obstacle or outside the map), or after ``timeout_s``.
+    """
+
+    def __init__(self, robot: RobotConfig, config: NavigationConfig) -> None:
+        self.robot = robot
+        self.config = config
+        self.follower = PathFollower(robot, config)
+
+    def navigate(self, base: MobileBase, goal_xy: np.ndarray) -> NavigationResult:
+        cfg = self.config
+        goal_xy = np.asarray(goal_xy, dtype=np.float64)
+        start_time = base.time_s
+        poses = [base.true_pose]
+
+        def finish(status: NavigationStatus, plan_xy: np.ndarray, replans: int) -> NavigationResult:
+            trajectory = np.array(poses)
+            steps = np.linalg.norm(np.diff(trajectory[:, :2], axis=0), axis=1)
+            return NavigationResult(status, trajectory, float(steps.sum()),
+                                    base.time_s - start_time, plan_xy, replans)
+
+        plan = plan_path(base.blocked(), base.grid, base.pose_estimate[:2], goal_xy,
+                         cfg.goal_snap_radius_m)
+        if not plan.ok:
+            return finish(NavigationStatus.from_plan_reason(plan.reason), np.zeros((0, 2)), 0)
+        self.follower.set_path(plan.path_xy)
+        last_plan_s, replans = base.time_s, 0
+        while not self.follower.done(base.pose_estimate):
+            if base.time_s - start_time >= cfg.timeout_s:
+                return finish(NavigationStatus.TIMEOUT, plan.path_xy, replans)
+            linear, angular = self.follower.command(base.pose_estimate)
+            collided = base.tick(linear, angular)
+            poses.append(base.true_pose)
+            if collided:
+                return finish(NavigationStatus.COLLISION, plan.path_xy, replans)
+            due = base.time_s - last_plan_s >= cfg.replan_period_s
+            if due:
+                blocked = base.blocked()
+                if _path_blocked(self.follower.remaining_path(), blocked, base.grid,
+                                 skip_m=self.robot.radius_m):
+                    plan = plan_path(blocked, base.grid, base.pose_estimate[:2], goal_xy,
+                                     cfg.goal_snap_radius_m)
+                    replans += 1
+                    if not plan.ok:
+                        return finish(NavigationStatus.from_plan_reason(plan.reason),
+                                      np.zeros((0, 2)), replans)
+                    self.follower.set_path(plan.path_xy)
+                last_plan_s = base.time_s
+        return finish(NavigationStatus.REACHED, plan.path_xy, replans)

@@ -1,0 +1,177 @@
+"""Object detectors: a camera frame in, a list of :class:`Detection` out.
+
+:class:`Detector` is the interface the rest of RASLS uses; a trained network can replace the default
+:class:`SegmentationDetector` by implementing ``detect(frame, rng)``. The default reads the renderer's
+segmentation mask and depth, as a perfect detector plus depth sensor would, then applies a
+configurable noise model (misses, false detections, box and depth jitter).
+
+A detection's floor footprint is estimated from the depth of its pixels: the minimum-area rectangle
+of the back-projected points, extended away from the camera to the class's typical depth when the
+visible surface is shallower (a camera sees only an object's near side).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+from rasls.config import DetectorConfig
+from rasls.scene.model import SEMANTIC_CLASSES
+from rasls.sim.camera import CameraFrame
+from rasls.sim.world import BodyLabel
+
+CLASS_DEPTH_PRIOR_M: tuple[float, ...] = (0.7, 0.5, 0.9, 0.45, 0.85, 0.55)
+"""Typical footprint depth of each class of ``SEMANTIC_CLASSES`` (desk, chair, table, chair, sofa,
+coffee table), in metres: what the footprint estimate extends a shallow view to."""
+
+FALSE_DETECTION_MIN_CONFIDENCE = 0.3
+"""False detections get a confidence drawn uniformly between this and the true confidence."""
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One detected object.
+
+    Attributes:
+        class_index: index into :data:`rasls.scene.model.SEMANTIC_CLASSES`.
+        box_px: image box ``(u_min, v_min, u_max, v_max)`` in pixels, inclusive.
+        confidence: detector score in [0, 1].
+        footprint_xy: ``[P, 2]`` floor polygon in the world frame, metres.
+        distance_m: median depth of the object's pixels.
+    """
+
+    class_index: int
+    box_px: tuple[int, int, int, int]
+    confidence: float
+    footprint_xy: np.ndarray
+    distance_m: float
+
+    @property
+    def class_name(self) -> str:
+        return SEMANTIC_CLASSES[self.class_index]
+
+
+class Detector(Protocol):
+    """Anything that turns a camera frame into detections."""
+
+    def detect(self, frame: CameraFrame, rng: np.random.Generator) -> list[Detection]: ...
+
+
+def estimate_footprint(points_xy: np.ndarray, eye_xy: np.ndarray, depth_prior_m: float) -> np.ndarray:
+    """Floor rectangle ``[4, 2]`` of an object from its visible points ``[n, 2]`` (metres).
+
+    The rectangle's axis closer to the viewing direction is stretched to at least ``depth_prior_m``,
+    growing away from the camera.
+    """
+    (cx, cy), (w, h), angle_deg = cv2.minAreaRect(points_xy.astype(np.float32))
+    centre = np.array([cx, cy], dtype=np.float64)
+    a = math.radians(angle_deg)
+    axes = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
+    extents = np.array([w, h], dtype=np.float64)
+    view = centre - eye_xy
+    view_norm = np.linalg.norm(view)
+    if view_norm > 0:
+        view /= view_norm
+        depth_axis = int(np.argmax(np.abs(axes @ view)))
+        missing = depth_prior_m - extents[depth_axis]
+        if missing > 0:
+            direction = axes[depth_axis] * np.sign(axes[depth_axis] @ view)
+            centre = centre + direction * missing / 2
+            extents[depth_axis] = depth_prior_m
+    half = extents / 2
+    signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=np.float64)
+    return centre + (signs * half) @ axes
+
+
+class SegmentationDetector:
+    """Detects the semantic objects visible in the segmentation mask.
+
+    Args:
+        labels: body id -> :class:`BodyLabel` (``OfficeWorld.body_labels``).
+        config: visibility limits and the noise model.
+        depth_prior_m: typical footprint depth per class (defaults to ``CLASS_DEPTH_PRIOR_M``).
+
+    Example:
+        >>> from rasls.scene.model import RobotStart, Scene, SceneObject
+        >>> from rasls.sim.camera import DepthCamera
+        >>> from rasls.sim.world import OfficeWorld
+        >>> sofa = SceneObject("sofa", (3.0, 1.5), (2.0, 0.9, 0.85), yaw=-math.pi / 2)
+        >>> with OfficeWorld(Scene("s", ((0, 0), (5, 3)), (), (sofa,), RobotStart(1, 1.5))) as w:
+        ...     found = SegmentationDetector(w.body_labels).detect(DepthCamera(w).capture(),
+        ...                                                        np.random.default_rng(0))
+        >>> [d.class_name for d in found]
+        ['sofa']
+    """
+
+    def __init__(self, labels: Mapping[int, BodyLabel], config: DetectorConfig | None = None,
+                 depth_prior_m: Sequence[float] = CLASS_DEPTH_PRIOR_M) -> None:
+        self.config = config or DetectorConfig()
+        self.depth_prior_m = tuple(depth_prior_m)
+        self._class_of_body = {uid: lab.class_index for uid, lab in labels.items()
+                               if lab.class_index is not None}
+        if self._class_of_body and max(self._class_of_body.values()) >= len(self.depth_prior_m):
+            raise ValueError("depth_prior_m needs one entry per semantic class")
+
+    def detect(self, frame: CameraFrame, rng: np.random.Generator) -> list[Detection]:
+        cfg = self.config
+        detections: list[Detection] = []
+        ids, counts = np.unique(frame.body_ids, return_counts=True)
+        for uid, count in zip(ids.tolist(), counts.tolist(), strict=True):
+            class_index = self._class_of_body.get(uid)
+            if class_index is None or count < cfg.min_pixels:
+                continue
+            if cfg.miss_rate > 0 and rng.random() < cfg.miss_rate:
+                continue
+            rows, cols = np.nonzero(frame.body_ids == uid)
+            detection = self._detection(frame, rows, cols, class_index, cfg.confidence, rng)
+            if detection is not None:
+                detections.append(detection)
+        if cfg.false_detection_rate > 0:
+            for _ in range(rng.poisson(cfg.false_detection_rate)):
+                detection = self._false_detection(frame, rng)
+                if detection is not None:
+                    detections.append(detection)
+        return detections
+
+    def _detection(self, frame: CameraFrame, rows: np.ndarray, cols: np.ndarray,
+                   class_index: int, confidence: float,
+                   rng: np.random.Generator) -> Detection | None:
+        cfg = self.config
+        depth = frame.depth_m[rows, cols].astype(np.float64)
+        finite = np.isfinite(depth)
+        rows, cols, depth = rows[finite], cols[finite], depth[finite]
+        if len(depth) < cfg.min_pixels:
+            return None
+        distance = float(np.median(depth))
+        if distance > cfg.max_depth_m:
+            return None
+        if cfg.depth_jitter_m > 0:
+            depth = depth + rng.normal(0.0, cfg.depth_jitter_m)
+        box = np.array([cols.min(), rows.min(), cols.max(), rows.max()], dtype=np.float64)
+        if cfg.box_jitter_px > 0:
+            box = box + rng.normal(0.0, cfg.box_jitter_px, size=4)
+        height, width = frame.depth_m.shape
+        u0, v0, u1, v1 = np.round(box).astype(int)
+        u0, u1 = sorted((int(np.clip(u0, 0, width - 1)), int(np.clip(u1, 0, width - 1))))
+        v0, v1 = sorted((int(np.clip(v0, 0, height - 1)), int(np.clip(v1, 0, height - 1))))
+        points = frame.points_world(rows, cols, depth)
+        footprint = estimate_footprint(points[:, :2], frame.eye_xyz[:2],
+                                       self.depth_prior_m[class_index])
+        return Detection(class_index, (u0, v0, u1, v1), float(confidence), footprint, distance)
+
+    def _false_detection(self, frame: CameraFrame, rng: np.random.Generator) -> Detection | None:
+        """A spurious box somewhere in the image, labelled with a random class."""
+        height, width = frame.depth_m.shape
+        bw = int(rng.integers(max(2, width // 10), max(3, width // 3)))
+        bh = int(rng.integers(max(2, height // 10), max(3, height // 3)))
+        u0 = int(rng.integers(0, width - bw + 1))
+        v0 = int(rng.integers(0, height - bh + 1))
+        rows, cols = np.mgrid[v0:v0 + bh, u0:u0 + bw]
+        class_index = int(rng.integers(0, len(self.depth_prior_m)))
+        confidence = float(rng.uniform(FALSE_DETECTION_MIN_CONFIDENCE, self.config.confidence))
+        return self._detection(frame, rows.ravel(), cols.ravel(), class_index, confidence, rng)
