@@ -119,7 +119,13 @@ class RASLSEnv(EnvBase):
     # ------------------------------------------------------------------ episode
     @property
     def scene(self) -> Scene:
+        """The scene of the current (or, before the first reset, the first) episode."""
         return self.scenes[self._scene_index]
+
+    @property
+    def grid(self):
+        """The belief map's grid for the current scene."""
+        return map_grid_for(self.scene, self.world_config)
 
     def _set_seed(self, seed: int | None) -> None:
         self._rng = np.random.default_rng(seed)

@@ -1,0 +1,138 @@
+"""Nearest-frontier exploration (Yamauchi, 1997) with the practical parts of ``explore_lite``.
+
+Each decision picks the frontier cluster of least cost
+
+    cost = distance_weight * path_distance_m - size_weight * size_m
+
+where ``path_distance_m`` is the geodesic distance from the robot to the cluster's nearest reachable
+cell on the inflated belief and ``size_m`` is the cluster's size in cells times the cell size. Clusters
+smaller than ``min_frontier_cells`` are ignored. A goal whose navigation failed, or that added less
+than ``min_progress_m2`` of known area, is blacklisted: later goals within ``blacklist_radius_m`` of
+it are skipped. The planner drives the waypoint environment like any other policy: it reads the
+observation (``belief``, ``semantic``, ``pose``) and writes ``action``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+
+from rasls.config import ConfigError, NavigationConfig, RobotConfig
+from rasls.mapping.cells import FREE
+from rasls.mapping.frontiers import frontier_clusters
+from rasls.mapping.grid import GridGeometry
+from rasls.navigation.costmap import inflate
+from rasls.navigation.distance import geodesic_distance_m
+
+
+@dataclass(frozen=True)
+class FrontierConfig:
+    """Weights and limits of the nearest-frontier planner (``explore_lite``'s defaults)."""
+
+    distance_weight: float = 3.0
+    """``explore_lite``'s ``potential_scale``: cost per metre of path."""
+    size_weight: float = 1.0
+    """``explore_lite``'s ``gain_scale``: reward per metre of frontier."""
+    min_frontier_cells: int = 8
+    blacklist_radius_m: float = 0.5
+    min_progress_m2: float = 0.05
+    """A goal that revealed less known area than this is treated as no progress."""
+
+    def __post_init__(self) -> None:
+        for name in ("distance_weight", "size_weight", "blacklist_radius_m", "min_progress_m2"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"FrontierConfig.{name} = {getattr(self, name)!r}: must be >= 0")
+        if not isinstance(self.min_frontier_cells, int) or self.min_frontier_cells < 1:
+            raise ConfigError(f"FrontierConfig.min_frontier_cells = {self.min_frontier_cells!r}: "
+                              "must be an integer >= 1")
+
+
+class NearestFrontierPlanner:
+    """Chooses waypoints for :class:`rasls.env.RASLSEnv` by nearest-frontier exploration.
+
+    Call it on an observation to get the same tensordict with ``action`` written; call
+    :meth:`reset` at the start of each episode (it resets itself when it sees an observation at
+    episode time zero). With no reachable frontier left it sends the robot
+    to where it stands.
+
+    Example:
+        >>> from rasls.env import RASLSEnv
+        >>> from rasls.scene.embedded import load_embedded
+        >>> env = RASLSEnv(load_embedded("val")[0])
+        >>> planner = NearestFrontierPlanner(env.grid)
+        >>> td = env.rollout(3, planner, auto_reset=True)
+    """
+
+    def __init__(self, grid: GridGeometry, config: FrontierConfig | None = None,
+                 robot: RobotConfig | None = None,
+                 navigation: NavigationConfig | None = None) -> None:
+        self.grid = grid
+        self.config = config or FrontierConfig()
+        self.robot = robot or RobotConfig()
+        self.navigation = navigation or NavigationConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self.blacklist: list[np.ndarray] = []
+        self._last_goal: np.ndarray | None = None
+        self._last_free_cells: int | None = None
+
+    def _update_blacklist(self, belief: np.ndarray, nav_failed: bool) -> None:
+        free_cells = int(np.count_nonzero(belief == FREE))
+        if self._last_goal is not None and self._last_free_cells is not None:
+            gained_m2 = (free_cells - self._last_free_cells) * self.grid.cell_area_m2
+            if nav_failed or gained_m2 < self.config.min_progress_m2:
+                self.blacklist.append(self._last_goal)
+        self._last_free_cells = free_cells
+
+    def _blacklisted(self, xy: np.ndarray) -> np.ndarray:
+        if not self.blacklist:
+            return np.zeros(len(xy), dtype=bool)
+        banned = np.array(self.blacklist)
+        d = np.linalg.norm(xy[:, None, :] - banned[None, :, :], axis=-1)
+        return (d < self.config.blacklist_radius_m).any(axis=1)
+
+    def choose_goal(self, belief: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
+                    nav_failed: bool = False) -> np.ndarray | None:
+        """The next waypoint ``(x, y)`` in metres, or ``None`` when no frontier is reachable."""
+        self._update_blacklist(belief, nav_failed)
+        blocked = inflate(belief, self.grid, self.robot.radius_m,
+                          self.navigation.inflation_margin_m,
+                          unknown_is_free=False, extra_obstacles=semantic > 0)
+        distance = geodesic_distance_m(~blocked, self.grid, pose[:2])
+        best_cost, best_goal = np.inf, None
+        cfg = self.config
+        for cluster in frontier_clusters(belief, self.grid, min_size_cells=cfg.min_frontier_cells):
+            rows, cols = cluster.cells_rc[:, 0], cluster.cells_rc[:, 1]
+            d = distance[rows, cols]
+            reachable = np.isfinite(d)
+            if not reachable.any():
+                continue
+            cells_xy = self.grid.cell_to_world(cluster.cells_rc[reachable])
+            allowed = ~self._blacklisted(cells_xy)
+            if not allowed.any():
+                continue
+            d_allowed = d[reachable][allowed]
+            nearest = int(np.argmin(d_allowed))
+            size_m = cluster.size * self.grid.resolution_m
+            cost = cfg.distance_weight * float(d_allowed[nearest]) - cfg.size_weight * size_m
+            if cost < best_cost:
+                best_cost, best_goal = cost, cells_xy[allowed][nearest]
+        self._last_goal = best_goal
+        return best_goal
+
+    def __call__(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if float(tensordict["episode_time_s"]) == 0.0 and self._last_goal is not None:
+            self.reset()  # a new episode began
+        belief = tensordict["belief"].cpu().numpy()
+        semantic = tensordict["semantic"].cpu().numpy()
+        pose = tensordict["pose"].cpu().numpy().astype(np.float64)
+        nav_failed = bool(tensordict.get("nav_failed", torch.tensor([False])).item())
+        goal = self.choose_goal(belief, semantic, pose, nav_failed)
+        if goal is None:
+            goal = pose[:2]
+        tensordict["action"] = torch.as_tensor(goal, dtype=torch.float32)
+        return tensordict

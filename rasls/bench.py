@@ -1,0 +1,107 @@
+"""``python -m rasls.bench``: speed figures of the office world, printed as one JSON object.
+
+    python -m rasls.bench [steps=40] [repeats=200] [scene=val]
+
+Measured on the first scene of ``scene`` (the embedded validation set by default) with the lidar
+and camera at their configured rates during motion, all in one process on one thread:
+
+- ``decision_steps_per_s``: waypoint-environment steps per wall second with random reachable
+  waypoints (the graph transforms join this figure once they exist);
+- ``realtime_factor``: simulated seconds per wall second over the same steps;
+- ``scan_update_ms``: one lidar scan (``rayTestBatch``) and its insertion into the map;
+- ``camera_detect_ms``: one camera frame rendered, detected and written into the semantic layer;
+- ``camera_render_ms``, ``lidar_raycast_ms``: the rendering and ray-casting parts alone.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import torch
+from torchrl.envs.utils import step_mdp
+
+from rasls.baselines.random_waypoint import RandomWaypointPlanner
+from rasls.cli import UsageError, parse_key_values
+from rasls.config import WorldConfig
+from rasls.env.gym import resolve_scenes
+from rasls.env.simulation import OfficeSimulation
+from rasls.env.waypoint_env import RASLSEnv
+
+DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0}
+
+
+def _ms_per_call(fn: Callable[[], object], repeats: int) -> float:
+    fn()  # warm up
+    start = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    return 1e3 * (time.perf_counter() - start) / repeats
+
+
+def sensor_figures(sim: OfficeSimulation, repeats: int) -> dict[str, float]:
+    """Per-call costs of the sensing pipeline at the robot's current pose."""
+    rng = np.random.default_rng(0)
+    pose = sim.true_pose
+
+    def scan_update() -> None:
+        sim.slam.update(np.zeros(3), sim.lidar.scan(rng), true_pose=pose)
+
+    def camera_detect() -> None:
+        for detection in sim.detector.detect(sim.camera.capture(), rng):
+            sim.semantic.add_footprint(detection.class_index, detection.footprint_xy)
+
+    return {
+        "scan_update_ms": _ms_per_call(scan_update, repeats),
+        "lidar_raycast_ms": _ms_per_call(lambda: sim.lidar.scan(rng), repeats),
+        "camera_detect_ms": _ms_per_call(camera_detect, repeats),
+        "camera_render_ms": _ms_per_call(sim.camera.capture, repeats),
+    }
+
+
+def environment_figures(env: RASLSEnv, steps: int, seed: int) -> dict[str, float]:
+    """Decision steps and simulated seconds per wall second under random reachable waypoints."""
+    env.set_seed(seed)
+    td = env.reset()
+    planner = RandomWaypointPlanner(env.grid, np.random.default_rng(seed),
+                                    env.world_config.robot, env.world_config.navigation)
+    sim_seconds, done_steps = 0.0, 0
+    start = time.perf_counter()
+    for _ in range(steps):
+        td = env.step(planner(td))
+        sim_seconds += float(td["next", "elapsed_s"])
+        done_steps += 1
+        td = env.reset() if bool(td["next", "done"]) else step_mdp(td)
+    wall = time.perf_counter() - start
+    return {"decision_steps_per_s": done_steps / wall, "realtime_factor": sim_seconds / wall,
+            "simulated_s_per_decision": sim_seconds / max(done_steps, 1)}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = parse_key_values(list(sys.argv[1:] if argv is None else argv), DEFAULTS)
+        scene = resolve_scenes(args["scene"])[0]
+    except (UsageError, ValueError) as err:
+        print(f"rasls.bench: {err}", file=sys.stderr)
+        return 2
+    torch.set_num_threads(1)
+    config = WorldConfig()
+    env = RASLSEnv(scene, config)
+    figures: dict[str, object] = {"scene": scene.name, "map_cells": list(env.map_shape),
+                                  "lidar_hz": config.lidar.rate_hz,
+                                  "camera_hz": config.camera.rate_hz}
+    figures.update(environment_figures(env, args["steps"], args["seed"]))
+    env.reset()
+    assert env.sim is not None
+    figures.update(sensor_figures(env.sim, args["repeats"]))
+    env.close()
+    print(json.dumps({k: round(v, 3) if isinstance(v, float) else v
+                      for k, v in figures.items()}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

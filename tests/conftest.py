@@ -1,0 +1,29 @@
+"""Shared fixtures: small hand-built scenes whose geometry the tests can compute by hand."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from rasls.scene.model import RobotStart, Scene, SceneObject, Wall
+
+
+def box_room(width_m: float, depth_m: float, objects=(), start=(1.0, 1.0, 0.0),
+             name: str = "box_room") -> Scene:
+    """A closed rectangular room ``[0, width] x [0, depth]`` with walls centred on its edges."""
+    corners = [(0.0, 0.0), (width_m, 0.0), (width_m, depth_m), (0.0, depth_m)]
+    walls = tuple(Wall(corners[i], corners[(i + 1) % 4]) for i in range(4))
+    return Scene(name, ((0.0, 0.0), (width_m, depth_m)), walls, tuple(objects), RobotStart(*start))
+
+
+@pytest.fixture
+def empty_room() -> Scene:
+    return box_room(4.0, 3.0, start=(1.5, 1.2, 0.3))
+
+
+@pytest.fixture
+def sofa_room() -> Scene:
+    """A sofa 2 m in front of the robot, its front (local +y) facing the robot (yaw = pi/2)."""
+    sofa = SceneObject("sofa", (3.5, 2.0), (2.0, 0.9, 0.85), yaw=math.pi / 2)
+    return box_room(5.0, 4.0, objects=(sofa,), start=(1.0, 2.0, 0.0))
