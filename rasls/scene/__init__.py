@@ -1,5 +1,15 @@
 """Scenes: the ``rasls-scene/1`` format, loading and validation, generation, rasters, rendering."""
 
+from rasls.scene.embedded import embedded_scene_paths, load_embedded
+from rasls.scene.generator import OfficeGeneratorConfig, generate_office
+from rasls.scene.loader import (
+    SceneError,
+    check_scene,
+    load_scene,
+    save_scene,
+    scene_from_dict,
+    scene_to_dict,
+)
 from rasls.scene.model import (
     CATEGORIES,
     OBSTACLE,
@@ -10,14 +20,27 @@ from rasls.scene.model import (
     SceneObject,
     Wall,
 )
+from rasls.scene.raster import GroundTruthRaster, rasterize_scene
 
 __all__ = [
     "CATEGORIES",
     "OBSTACLE",
     "SCENE_FORMAT",
     "SEMANTIC_CLASSES",
+    "GroundTruthRaster",
+    "OfficeGeneratorConfig",
     "RobotStart",
     "Scene",
+    "SceneError",
     "SceneObject",
     "Wall",
+    "check_scene",
+    "embedded_scene_paths",
+    "generate_office",
+    "load_embedded",
+    "load_scene",
+    "rasterize_scene",
+    "save_scene",
+    "scene_from_dict",
+    "scene_to_dict",
 ]

@@ -1,0 +1,72 @@
+format: rasls-scene/1
+name: office_train_05
+bounds: [[0.0, 0.0], [13.0, 13.0]]
+walls:
+  - {start: [0.0, 0.0], end: [13.0, 0.0], thickness: 0.15}
+  - {start: [13.0, 0.0], end: [13.0, 13.0], thickness: 0.15}
+  - {start: [13.0, 13.0], end: [0.0, 13.0], thickness: 0.15}
+  - {start: [0.0, 13.0], end: [0.0, 0.0], thickness: 0.15}
+  - {start: [3.35, 0.0], end: [3.35, 3.85]}
+  - {start: [0.0, 3.85], end: [0.9, 3.85]}
+  - {start: [2.0, 3.85], end: [3.35, 3.85]}
+  - {start: [6.5, 0.0], end: [6.5, 2.4]}
+  - {start: [6.5, 3.5], end: [6.5, 3.85]}
+  - {start: [3.35, 3.85], end: [4.2, 3.85]}
+  - {start: [5.3, 3.85], end: [6.5, 3.85]}
+  - {start: [9.75, 0.0], end: [9.75, 2.35]}
+  - {start: [9.75, 3.45], end: [9.75, 3.85]}
+  - {start: [9.75, 3.85], end: [10.9, 3.85]}
+  - {start: [12.0, 3.85], end: [13.0, 3.85]}
+  - {start: [3.35, 3.85], end: [3.35, 4.85]}
+  - {start: [3.35, 5.95], end: [3.35, 8.55]}
+  - {start: [0.0, 8.55], end: [1.55, 8.55]}
+  - {start: [2.65, 8.55], end: [3.35, 8.55]}
+  - {start: [6.5, 3.85], end: [6.5, 8.55]}
+  - {start: [3.35, 8.55], end: [6.5, 8.55]}
+  - {start: [9.75, 3.85], end: [9.75, 6.2]}
+  - {start: [9.75, 7.3], end: [9.75, 8.55]}
+  - {start: [6.5, 8.55], end: [7.9, 8.55]}
+  - {start: [9.0, 8.55], end: [9.75, 8.55]}
+  - {start: [9.75, 8.55], end: [10.75, 8.55]}
+  - {start: [11.85, 8.55], end: [13.0, 8.55]}
+  - {start: [3.35, 8.55], end: [3.35, 9.45]}
+  - {start: [3.35, 10.55], end: [3.35, 13.0]}
+  - {start: [6.5, 8.55], end: [6.5, 10.65]}
+  - {start: [6.5, 11.75], end: [6.5, 13.0]}
+  - {start: [9.75, 8.55], end: [9.75, 9.1]}
+  - {start: [9.75, 10.2], end: [9.75, 13.0]}
+objects:
+  - {category: sofa, position: [1.13, 0.495], yaw: 0.0, size: [2.11, 0.84, 0.85]}
+  - {category: coffee_table, position: [1.13, 1.97], yaw: 0.0, size: [1.07, 0.55, 0.45]}
+  - {category: office_desk, position: [3.765, 0.76], yaw: -1.5707963267948966, size: [1.37, 0.73, 0.75]}
+  - {category: office_chair, position: [4.71, 0.63], yaw: 3.141592653589793, size: [0.5, 0.5, 1.0]}
+  - {category: sofa, position: [8.645, 0.515], yaw: 0.0, size: [2.11, 0.88, 0.85]}
+  - {category: coffee_table, position: [8.645, 1.73], yaw: 0.0, size: [0.94, 0.55, 0.45]}
+  - {category: breakfast_table, position: [11.75, 0.58], yaw: 0.0, size: [1.16, 1.01, 0.75]}
+  - {category: breakfast_chair, position: [12.7, 0.58], yaw: 3.141592653589793, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [10.77, 0.58], yaw: 0.0, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_table, position: [1.88, 6.03], yaw: 1.5707963267948966, size: [1.08, 1.0, 0.75]}
+  - {category: breakfast_chair, position: [1.88, 6.88], yaw: -1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [1.88, 5.17], yaw: 1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [1.05, 6.03], yaw: 0.0, size: [0.45, 0.45, 0.9]}
+  - {category: sofa, position: [3.82, 7.595], yaw: -1.5707963267948966, size: [1.81, 0.84, 0.85]}
+  - {category: coffee_table, position: [5.235, 7.595], yaw: -1.5707963267948966, size: [1.03, 0.57, 0.45]}
+  - {category: breakfast_table, position: [7.0, 6.37], yaw: -1.5707963267948966, size: [1.08, 0.9, 0.75]}
+  - {category: breakfast_chair, position: [7.0, 5.5], yaw: 1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [7.0, 7.34], yaw: -1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: office_desk, position: [12.54, 6.47], yaw: 1.5707963267948966, size: [1.39, 0.77, 0.75]}
+  - {category: office_chair, position: [11.845, 6.49], yaw: 0.0, size: [0.5, 0.5, 1.0]}
+  - {category: breakfast_table, position: [1.875, 10.75], yaw: 1.5707963267948966, size: [0.9, 0.87, 0.75]}
+  - {category: breakfast_chair, position: [1.875, 11.6], yaw: -1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [1.875, 9.96], yaw: 1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: sofa, position: [4.26, 12.49], yaw: 3.141592653589793, size: [1.72, 0.87, 0.85]}
+  - {category: coffee_table, position: [4.26, 11.2], yaw: 3.141592653589793, size: [1.05, 0.55, 0.45]}
+  - {category: breakfast_table, position: [8.18, 10.81], yaw: 0.0, size: [1.17, 0.98, 0.75]}
+  - {category: breakfast_chair, position: [8.18, 11.6], yaw: -1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [8.18, 10.01], yaw: 1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: office_desk, position: [11.49, 12.585], yaw: 3.141592653589793, size: [1.29, 0.68, 0.75]}
+  - {category: office_chair, position: [11.35, 11.765], yaw: 1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: obstacle, position: [0.36, 8.26], yaw: 3.141592653589793, size: [0.57, 0.48, 1.91]}
+  - {category: obstacle, position: [12.65, 8.2], yaw: 3.141592653589793, size: [0.55, 0.6, 1.8]}
+robot:
+  start: [10.425, 6.825, -3.013]

@@ -1,0 +1,73 @@
+format: rasls-scene/1
+name: office_train_13
+bounds: [[0.0, 0.0], [13.0, 13.0]]
+walls:
+  - {start: [0.0, 0.0], end: [13.0, 0.0], thickness: 0.15}
+  - {start: [13.0, 0.0], end: [13.0, 13.0], thickness: 0.15}
+  - {start: [13.0, 13.0], end: [0.0, 13.0], thickness: 0.15}
+  - {start: [0.0, 13.0], end: [0.0, 0.0], thickness: 0.15}
+  - {start: [3.3, 0.0], end: [3.3, 4.15]}
+  - {start: [0.0, 4.15], end: [0.9, 4.15]}
+  - {start: [2.0, 4.15], end: [3.3, 4.15]}
+  - {start: [3.3, 4.15], end: [6.7, 4.15]}
+  - {start: [9.8, 0.0], end: [9.8, 4.15]}
+  - {start: [6.7, 4.15], end: [7.35, 4.15]}
+  - {start: [8.45, 4.15], end: [9.8, 4.15]}
+  - {start: [9.8, 4.15], end: [10.9, 4.15]}
+  - {start: [12.0, 4.15], end: [13.0, 4.15]}
+  - {start: [3.3, 4.15], end: [3.3, 8.95]}
+  - {start: [3.3, 8.95], end: [6.7, 8.95]}
+  - {start: [9.8, 4.15], end: [9.8, 6.5]}
+  - {start: [9.8, 7.6], end: [9.8, 8.95]}
+  - {start: [6.7, 8.95], end: [7.2, 8.95]}
+  - {start: [8.3, 8.95], end: [9.8, 8.95]}
+  - {start: [9.8, 8.95], end: [13.0, 8.95]}
+  - {start: [3.3, 8.95], end: [3.3, 10.55]}
+  - {start: [3.3, 11.65], end: [3.3, 13.0]}
+  - {start: [6.7, 8.95], end: [6.7, 10.3]}
+  - {start: [6.7, 11.4], end: [6.7, 13.0]}
+  - {start: [9.8, 8.95], end: [9.8, 9.2]}
+  - {start: [9.8, 10.3], end: [9.8, 13.0]}
+objects:
+  - {category: office_desk, position: [0.46, 0.84], yaw: -1.5707963267948966, size: [1.53, 0.77, 0.75]}
+  - {category: office_chair, position: [1.165, 0.82], yaw: 3.141592653589793, size: [0.5, 0.5, 1.0]}
+  - {category: breakfast_table, position: [4.635, 2.08], yaw: -1.5707963267948966, size: [1.11, 1.03, 0.75]}
+  - {category: breakfast_chair, position: [4.635, 1.155], yaw: 1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [4.635, 3.035], yaw: -1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [5.58, 2.08], yaw: 3.141592653589793, size: [0.45, 0.45, 0.9]}
+  - {category: office_desk, position: [8.27, 2.85], yaw: 3.141592653589793, size: [1.27, 0.76, 0.75]}
+  - {category: office_chair, position: [8.25, 2.05], yaw: 1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: breakfast_table, position: [10.27, 1.195], yaw: -1.5707963267948966, size: [0.91, 0.84, 0.75]}
+  - {category: breakfast_chair, position: [10.27, 0.3], yaw: 1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [10.27, 2.06], yaw: -1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [11.11, 1.195], yaw: 3.141592653589793, size: [0.45, 0.45, 0.9]}
+  - {category: office_desk, position: [1.75, 7.0], yaw: 0.0, size: [1.5, 0.78, 0.75]}
+  - {category: office_chair, position: [1.69, 7.92], yaw: -1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: office_desk, position: [1.75, 6.22], yaw: 3.141592653589793, size: [1.5, 0.78, 0.75]}
+  - {category: office_chair, position: [1.64, 5.38], yaw: 1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: office_desk, position: [4.86, 6.335], yaw: 3.141592653589793, size: [1.24, 0.75, 0.75]}
+  - {category: office_chair, position: [4.98, 5.38], yaw: 1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: office_desk, position: [4.86, 7.085], yaw: 0.0, size: [1.24, 0.75, 0.75]}
+  - {category: office_chair, position: [4.81, 7.95], yaw: -1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: office_desk, position: [9.42, 5.69], yaw: 1.5707963267948966, size: [1.25, 0.66, 0.75]}
+  - {category: office_chair, position: [8.6, 5.8], yaw: 0.0, size: [0.5, 0.5, 1.0]}
+  - {category: office_desk, position: [11.49, 6.295], yaw: 3.141592653589793, size: [1.47, 0.75, 0.75]}
+  - {category: office_chair, position: [11.4, 5.37], yaw: 1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: office_desk, position: [11.49, 7.045], yaw: 0.0, size: [1.47, 0.75, 0.75]}
+  - {category: office_chair, position: [11.48, 7.82], yaw: -1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: breakfast_table, position: [0.425, 11.925], yaw: -1.5707963267948966, size: [0.85, 0.7, 0.75]}
+  - {category: breakfast_chair, position: [0.425, 11.08], yaw: 1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: breakfast_chair, position: [0.425, 12.7], yaw: -1.5707963267948966, size: [0.45, 0.45, 0.9]}
+  - {category: office_desk, position: [4.08, 9.355], yaw: 0.0, size: [1.46, 0.71, 0.75]}
+  - {category: office_chair, position: [4.01, 10.08], yaw: -1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: office_desk, position: [9.04, 12.585], yaw: 3.141592653589793, size: [1.42, 0.68, 0.75]}
+  - {category: office_chair, position: [9.02, 11.795], yaw: 1.5707963267948966, size: [0.5, 0.5, 1.0]}
+  - {category: sofa, position: [12.045, 9.45], yaw: 0.0, size: [1.76, 0.9, 0.85]}
+  - {category: coffee_table, position: [12.045, 10.665], yaw: 0.0, size: [1.05, 0.57, 0.45]}
+  - {category: obstacle, position: [12.63, 0.41], yaw: 1.5707963267948966, size: [0.67, 0.59, 1.55]}
+  - {category: obstacle, position: [1.945, 11.15], yaw: 1.5707963267948966, size: [0.5, 0.55, 1.24]}
+  - {category: obstacle, position: [6.275, 12.76], yaw: 3.141592653589793, size: [0.75, 0.33, 1.6]}
+  - {category: obstacle, position: [10.285, 3.89], yaw: 3.141592653589793, size: [0.87, 0.42, 1.98]}
+  - {category: obstacle, position: [9.17, 8.63], yaw: 3.141592653589793, size: [1.16, 0.54, 1.32]}
+robot:
+  start: [6.325, 1.275, 1.83]

@@ -1,0 +1,178 @@
+"""Command line for scenes: generate, render and validate ``rasls-scene/1`` files.
+
+Usage (``key=value`` arguments, as with Hydra overrides)::
+
+    python -m rasls.scenes generate out=<dir> [n=16] [seed=0] [style=train|val]
+    python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
+    python -m rasls.scenes validate scene=<file>
+
+Exit codes: 0 on success, 1 when a scene is refused (the reason goes to stderr, without a traceback)
+or a file cannot be written, 2 on a usage error (unknown command or key, missing or malformed
+value).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rasls.config import MappingConfig
+from rasls.scene.generator import GENERATOR_PRESETS, generate_set
+from rasls.scene.loader import SceneError, load_scene, save_scene
+from rasls.scene.model import Scene
+from rasls.scene.raster import rasterize_scene
+
+USAGE = """\
+usage:
+  python -m rasls.scenes generate out=<dir> [n=16] [seed=0] [style=train|val]
+      write n generated offices as <dir>/office_<style>_<index>.yaml (seeds seed .. seed+n-1)
+  python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
+      draw a scene from above into a PNG file
+  python -m rasls.scenes validate scene=<file>
+      check a scene file; prints OK and a summary, or the rule it breaks (exit 1)"""
+
+EXIT_OK = 0
+EXIT_REFUSED = 1
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """The command line is malformed."""
+
+
+@dataclass(frozen=True)
+class _Command:
+    run: Callable[[Mapping[str, str]], int]
+    required: tuple[str, ...]
+    optional: Mapping[str, str] = field(default_factory=dict)
+    """Optional keys and their default values."""
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return (*self.required, *self.optional)
+
+
+def _parse(argv: Sequence[str]) -> tuple[_Command, dict[str, str]]:
+    """The command named by ``argv[0]`` and its ``key=value`` arguments, defaults filled in."""
+    name, *pairs = argv
+    if name not in _COMMANDS:
+        raise UsageError(f"unknown command {name!r}; commands: {', '.join(_COMMANDS)}")
+    command = _COMMANDS[name]
+    values: dict[str, str] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise UsageError(f"{name}: argument {pair!r} is not key=value")
+        if key not in command.keys:
+            raise UsageError(f"{name}: unknown key {key!r}; known keys: {', '.join(command.keys)}")
+        if key in values:
+            raise UsageError(f"{name}: key {key!r} given twice")
+        if not value:
+            raise UsageError(f"{name}: key {key!r} has no value")
+        values[key] = value
+    missing = [key for key in command.required if key not in values]
+    if missing:
+        raise UsageError(f"{name}: missing required key(s) {', '.join(missing)}")
+    return command, {**command.optional, **values}
+
+
+def _integer(values: Mapping[str, str], key: str, least: int) -> int:
+    try:
+        number = int(values[key])
+    except ValueError as err:
+        raise UsageError(f"{key}={values[key]!r} is not an integer") from err
+    if number < least:
+        raise UsageError(f"{key}={number} must be at least {least}")
+    return number
+
+
+def _positive_float(values: Mapping[str, str], key: str) -> float:
+    try:
+        number = float(values[key])
+    except ValueError as err:
+        raise UsageError(f"{key}={values[key]!r} is not a number") from err
+    if not number > 0:
+        raise UsageError(f"{key}={number} must be positive")
+    return number
+
+
+def _generate(values: Mapping[str, str]) -> int:
+    count = _integer(values, "n", 1)
+    seed = _integer(values, "seed", 0)
+    style = values["style"]
+    if style not in GENERATOR_PRESETS:
+        raise UsageError(f"style={style!r}; known styles: {', '.join(GENERATOR_PRESETS)}")
+    out = Path(values["out"])
+    scenes = generate_set(style, count, seed)
+    for scene in scenes:
+        save_scene(scene, out / f"{scene.name}.yaml")
+    print(f"wrote {len(scenes)} {style} scenes (seeds {seed}..{seed + count - 1}) to {out}")
+    return EXIT_OK
+
+
+def _render(values: Mapping[str, str]) -> int:
+    from rasls.scene.render import render_scene  # matplotlib loads only when drawing
+
+    resolution = _positive_float(values, "resolution_m")
+    path = render_scene(load_scene(values["scene"]), values["out"], resolution_m=resolution)
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _validate(values: Mapping[str, str]) -> int:
+    path = values["scene"]
+    scene = load_scene(path)
+    print(f"OK {path}: {summary(scene)}")
+    return EXIT_OK
+
+
+def summary(scene: Scene) -> str:
+    """One line about a scene: name, size, walls, objects by category, start, reachable floor."""
+    width, height = scene.size_m
+    counts = Counter(obj.category for obj in scene.objects)
+    objects = ", ".join(f"{name} {n}" for name, n in sorted(counts.items()))
+    start = scene.robot_start
+    area = rasterize_scene(scene).reachable_free_area_m2
+    return (f"{scene.name}, {width:g} x {height:g} m, {len(scene.walls)} walls, "
+            f"{len(scene.objects)} objects ({objects or 'none'}), "
+            f"start ({start.x:g}, {start.y:g}, yaw {start.yaw:g}), "
+            f"reachable free area {area:.1f} m2")
+
+
+_COMMANDS: dict[str, _Command] = {
+    "generate": _Command(_generate, required=("out",),
+                         optional={"n": "16", "seed": "0", "style": "train"}),
+    "render": _Command(_render, required=("scene", "out"),
+                       optional={"resolution_m": str(MappingConfig.resolution_m)}),
+    "validate": _Command(_validate, required=("scene",)),
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line ``argv`` (``sys.argv[1:]`` by default); returns the exit code."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args:
+        print(USAGE, file=sys.stderr)
+        return EXIT_USAGE
+    if args[0] in ("-h", "--help", "help"):
+        print(USAGE)
+        return EXIT_OK
+    try:
+        command, values = _parse(args)
+        return command.run(values)
+    except UsageError as err:
+        print(f"error: {err}\n{USAGE}", file=sys.stderr)
+        return EXIT_USAGE
+    except SceneError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_REFUSED
+    except OSError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_REFUSED
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
