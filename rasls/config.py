@@ -254,7 +254,8 @@ def from_mapping(cls: type[T], values: Mapping[str, Any] | None, where: str = ""
     kwargs: dict[str, Any] = {}
     for name, value in values.items():
         ftype = fields[name].type
-        sub = _CONFIG_CLASSES.get(ftype if isinstance(ftype, str) else getattr(ftype, "__name__", ""))
+        type_name = ftype if isinstance(ftype, str) else getattr(ftype, "__name__", "")
+        sub = _CONFIG_CLASSES.get(type_name)
         if sub is not None and isinstance(value, Mapping):
             kwargs[name] = from_mapping(sub, value, f"{where}.{name}")
         else:

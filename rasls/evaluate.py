@@ -38,8 +38,8 @@ from rasls.env.gym import resolve_scenes
 from rasls.env.render import render_episode
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.navigation.navigator import NavigationStatus
-from rasls.scene.model import Scene
 from rasls.scene.loader import SceneError
+from rasls.scene.model import Scene
 
 Planner = Callable[[TensorDictBase], TensorDictBase]
 

@@ -67,7 +67,7 @@ def test_lidar_sees_desk_legs_but_not_its_top():
     # The front-left leg: centre at (2.5 - 0.7 + 0.04 + 0.025, 1.5 + 0.35 - 0.065) = (1.865, 1.785).
     leg_xy = np.array([1.865, 1.785])
     bearing = math.atan2(leg_xy[1] - 1.5, leg_xy[0] - 0.8)
-    beam = int(round(bearing / (2 * math.pi / 360)))
+    beam = round(bearing / (2 * math.pi / 360))
     near_face = leg_xy[0] - 0.025 - 0.8
     assert scan.ranges_m[beam] < ahead
     assert scan.ranges_m[beam] == pytest.approx(near_face / math.cos(bearing), abs=0.03)

@@ -5,7 +5,8 @@ Each decision picks the frontier cluster of least cost
     cost = distance_weight * path_distance_m - size_weight * size_m
 
 where ``path_distance_m`` is the geodesic distance from the robot to the cluster's nearest reachable
-cell on the inflated belief and ``size_m`` is the cluster's size in cells times the cell size. Clusters
+cell on the inflated belief and ``size_m`` is the cluster's size in cells times the cell size.
+Clusters
 smaller than ``min_frontier_cells`` are ignored. A goal whose navigation failed, or that added less
 than ``min_progress_m2`` of known area, is blacklisted: later goals within ``blacklist_radius_m`` of
 it are skipped. The planner drives the waypoint environment like any other policy: it reads the

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -17,8 +17,6 @@ from rasls.env.waypoint_env import RASLSEnv
 from rasls.scene.embedded import load_embedded
 from rasls.scene.loader import load_scene
 from rasls.scene.model import Scene
-
-
 
 
 def resolve_scenes(scenes: str | Path | Scene | Sequence[Scene | str | Path]) -> list[Scene]:
@@ -71,14 +69,15 @@ class OfficeGymEnv(gym.Env):
         config: a nested mapping of :class:`rasls.config.WorldConfig` overrides.
     """
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict] = {"render_modes": []}
 
     def __init__(self, scenes: Any = "train", config: dict | WorldConfig | None = None) -> None:
         world = config if isinstance(config, WorldConfig) else from_mapping(WorldConfig, config)
         self.env = RASLSEnv(resolve_scenes(scenes), world)
         obs_spec = self.env.observation_spec
         self._flags = ("collision", "nav_failed", "nav_status")
-        boxes = {k: _box(obs_spec[k]) for k in obs_spec.keys() if k not in self._flags}
+        keys = [k for k in obs_spec.keys() if k not in self._flags]  # noqa: SIM118 (a spec)
+        boxes = {k: _box(obs_spec[k]) for k in keys}
         self.observation_space = spaces.Dict(
             {**boxes, "collision": spaces.Discrete(2), "nav_failed": spaces.Discrete(2),
              "nav_status": spaces.Discrete(int(obs_spec["nav_status"].space.n))}

@@ -1,4 +1,4 @@
-"""Draw an episode: the belief map, detected objects, the executed trajectory and decision points."""
+"""Draw an episode: belief map, detected objects, executed trajectory and decision points."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN  # noqa: E402
-from rasls.mapping.grid import GridGeometry  # noqa: E402
-from rasls.scene.model import SEMANTIC_CLASSES  # noqa: E402
-from rasls.scene.render import CLASS_COLOURS  # noqa: E402
+from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
+from rasls.mapping.grid import GridGeometry
+from rasls.scene.model import SEMANTIC_CLASSES
+from rasls.scene.render import CLASS_COLOURS
 
 _BELIEF_GREY = {UNKNOWN: 0.6, FREE: 1.0, OCCUPIED: 0.0}
 
@@ -37,7 +37,8 @@ def render_episode(belief: np.ndarray, semantic: np.ndarray, grid: GridGeometry,
         rgb[belief == value] = grey
     for index, name in enumerate(SEMANTIC_CLASSES):
         cells = (semantic.astype(np.int64) >> index) & 1 > 0
-        rgb[cells] = 0.5 * rgb[cells] + 0.5 * np.array(matplotlib.colors.to_rgb(CLASS_COLOURS[name]))
+        colour = np.array(matplotlib.colors.to_rgb(CLASS_COLOURS[name]))
+        rgb[cells] = 0.5 * rgb[cells] + 0.5 * colour
     x0, y0 = grid.origin_x_m, grid.origin_y_m
     sx, sy = grid.size_m
     fig, ax = plt.subplots(figsize=(7, 7 * sy / max(sx, 1e-6) + 0.5))

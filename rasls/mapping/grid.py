@@ -4,8 +4,9 @@ Every raster in RASLS (the belief map, the semantic layer, the ground-truth rast
 costmap) shares one :class:`GridGeometry`, so a cell index means the same place everywhere.
 
 Conventions: arrays are indexed ``[row, col]``; row grows with ``y`` and column with ``x``; cell
-``(row, col)`` covers ``[x0 + col * res, x0 + (col + 1) * res) x [y0 + row * res, y0 + (row + 1) * res)``
-in metres, where ``(x0, y0)`` is the grid origin (the map's minimum corner).
+``(row, col)`` covers ``x`` in ``[x0 + col * res, x0 + (col + 1) * res)`` and ``y`` in
+``[y0 + row * res, y0 + (row + 1) * res)`` in metres, where ``(x0, y0)`` is the grid origin
+(the map's minimum corner).
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ class GridGeometry:
         return np.stack([row, col], axis=-1).astype(np.int64)
 
     def cell_to_world(self, rc: np.ndarray) -> np.ndarray:
-        """Cells ``[..., 2]`` (row, col) to the metre coordinates ``[..., 2]`` (x, y) of their centres."""
+        """Cells ``[..., 2]`` (row, col) to the metres ``[..., 2]`` (x, y) of their centres."""
         rc = np.asarray(rc, dtype=np.float64)
         x = self.origin_x_m + (rc[..., 1] + 0.5) * self.resolution_m
         y = self.origin_y_m + (rc[..., 0] + 0.5) * self.resolution_m
@@ -89,7 +90,7 @@ class GridGeometry:
         return self.contains_cell(self.world_to_cell(xy))
 
     def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(x, y)`` arrays of shape ``(rows, cols)``: the metre coordinates of every cell centre."""
+        """``(x, y)`` arrays of shape ``(rows, cols)``: metre coordinates of every cell centre."""
         xs = self.origin_x_m + (np.arange(self.width_cells) + 0.5) * self.resolution_m
         ys = self.origin_y_m + (np.arange(self.height_cells) + 0.5) * self.resolution_m
         return np.meshgrid(xs, ys)

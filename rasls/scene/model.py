@@ -43,7 +43,7 @@ class Wall:
 
 @dataclass(frozen=True)
 class SceneObject:
-    """A piece of furniture: footprint centre, heading, and ``size`` = (length, width, height) in metres.
+    """A piece of furniture: footprint centre, heading and ``size`` (length, width, height), metres.
 
     ``length`` runs along the object's heading ``yaw``, ``width`` across it.
     """
@@ -68,7 +68,8 @@ class RobotStart:
 
 @dataclass(frozen=True)
 class Scene:
-    """An office: floor rectangle ``bounds`` ((x_min, y_min), (x_max, y_max)), walls, objects, start."""
+    """An office: floor rectangle ``bounds`` ((x_min, y_min), (x_max, y_max)), walls, objects,
+    and the robot's start."""
 
     name: str
     bounds: tuple[Point2, Point2]

@@ -1,10 +1,10 @@
 """How each scene element is built in 3D, as a list of oriented boxes.
 
-The simulator builds its bodies from these boxes and the ground-truth raster slices the same boxes at
-the lidar's height, so what the lidar sees in simulation and what the raster says agree by
+The simulator builds its bodies from these boxes and the ground-truth raster slices the same
+boxes at the lidar's height, so what the lidar sees in simulation and what the raster says agree by
 construction. A desk or table is a top on four legs (a low lidar sees only the legs), a chair is a
-seat and a back on four legs, a sofa is a solid base with a back and arms, a coffee table is a top on
-legs, an obstacle (cabinet, shelf) is a solid box.
+seat and a back on four legs, a sofa is a solid base with a back and arms, a coffee table is a
+top on legs, an obstacle (cabinet, shelf) is a solid box.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ SOFA_BACK_DEPTH_FRACTION = 0.2
 
 @dataclass(frozen=True)
 class Box:
-    """An oriented box: centre (x, y, z), half extents (along its heading, across it, up), heading."""
+    """An oriented box: centre (x, y, z), half extents (along its heading, across, up), heading."""
 
     center: tuple[float, float, float]
     half_extents: tuple[float, float, float]
@@ -66,11 +66,12 @@ def wall_box(wall: Wall) -> Box:
 
 def _local_box(obj: SceneObject, dx: float, dy: float, z0: float, z1: float,
                half_x: float, half_y: float) -> Box:
-    """A box given in the object's frame (offset ``dx``, ``dy`` from its centre, from ``z0`` to ``z1``)."""
+    """A box in the object's frame: offset ``dx``, ``dy`` from its centre, from ``z0`` to ``z1``."""
     c, s = math.cos(obj.yaw), math.sin(obj.yaw)
     x = obj.position[0] + c * dx - s * dy
     y = obj.position[1] + s * dx + c * dy
-    return Box(center=(x, y, (z0 + z1) / 2), half_extents=(half_x, half_y, (z1 - z0) / 2), yaw=obj.yaw)
+    return Box(center=(x, y, (z0 + z1) / 2), half_extents=(half_x, half_y, (z1 - z0) / 2),
+               yaw=obj.yaw)
 
 
 def _legs(obj: SceneObject, leg_top_m: float) -> list[Box]:
@@ -108,8 +109,8 @@ def object_boxes(obj: SceneObject) -> list[Box]:
         back = _local_box(obj, 0.0, -width / 2 + back_depth / 2, seat_z, height,
                           length / 2, back_depth / 2)
         arms = [
-            _local_box(obj, sx * (length / 2 - arm / 2), 0.0, seat_z, seat_z + (height - seat_z) / 2,
-                       arm / 2, width / 2)
+            _local_box(obj, sx * (length / 2 - arm / 2), 0.0, seat_z,
+                       seat_z + (height - seat_z) / 2, arm / 2, width / 2)
             for sx in (-1, 1)
         ]
         return [base, back, *arms]

@@ -1,9 +1,9 @@
 """Object detectors: a camera frame in, a list of :class:`Detection` out.
 
 :class:`Detector` is the interface the rest of RASLS uses; a trained network can replace the default
-:class:`SegmentationDetector` by implementing ``detect(frame, rng)``. The default reads the renderer's
-segmentation mask and depth, as a perfect detector plus depth sensor would, then applies a
-configurable noise model (misses, false detections, box and depth jitter).
+:class:`SegmentationDetector` by implementing ``detect(frame, rng)``. The default reads the
+renderer's segmentation mask and depth, as a perfect detector plus depth sensor would, then
+applies a configurable noise model (misses, false detections, box and depth jitter).
 
 A detection's floor footprint is estimated from the depth of its pixels: the minimum-area rectangle
 of the back-projected points, extended away from the camera to the class's typical depth when the
@@ -62,7 +62,8 @@ class Detector(Protocol):
     def detect(self, frame: CameraFrame, rng: np.random.Generator) -> list[Detection]: ...
 
 
-def estimate_footprint(points_xy: np.ndarray, eye_xy: np.ndarray, depth_prior_m: float) -> np.ndarray:
+def estimate_footprint(points_xy: np.ndarray, eye_xy: np.ndarray,
+                       depth_prior_m: float) -> np.ndarray:
     """Floor rectangle ``[4, 2]`` of an object from its visible points ``[n, 2]`` (metres).
 
     The rectangle's axis closer to the viewing direction is stretched to at least ``depth_prior_m``,

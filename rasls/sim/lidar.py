@@ -12,7 +12,7 @@ from rasls.sim.world import OfficeWorld
 class Lidar:
     """A 360-degree planar lidar mounted at ``mount_height_m`` on the robot's centre.
 
-    Beam ``i`` points at ``angles_rad[i]`` in the robot frame (0 = straight ahead, counter-clockwise).
+    Beam ``i`` points at ``angles_rad[i]`` in the robot frame (0 ahead, counter-clockwise).
     A beam that hits nothing within ``max_range_m`` returns ``inf``; a return closer than
     ``min_range_m`` is dropped as ``nan``. Ranges carry Gaussian noise of ``range_noise_std_m``.
 
@@ -20,7 +20,8 @@ class Lidar:
         >>> from rasls.scene.model import RobotStart, Scene, Wall
         >>> room = Scene("r", ((0, 0), (4, 3)), (Wall((3, 0), (3, 3)),), (), RobotStart(1, 1.5))
         >>> with OfficeWorld(room) as world:
-        ...     scan = Lidar(world, LidarConfig(range_noise_std_m=0.0)).scan(np.random.default_rng(0))
+        ...     lidar = Lidar(world, LidarConfig(range_noise_std_m=0.0))
+        ...     scan = lidar.scan(np.random.default_rng(0))
         >>> round(float(scan.ranges_m[0]), 3)  # the wall's near face is at x = 2.95
         1.95
     """

@@ -6,8 +6,8 @@ The world runs pybullet in ``DIRECT`` mode (no GUI) and keeps two representation
 * one static, collision-only triangle mesh of all walls and furniture, which the lidar's
   ``rayTestBatch`` and the robot's contact test run against (one bounding-volume hierarchy is about
   three times faster for ray casts than one body per part);
-* one visual-only body per wall and per object, which the camera renders; the segmentation mask gives
-  the body id, and :attr:`OfficeWorld.body_labels` maps it to the object and its class.
+* one visual-only body per wall and per object, which the camera renders; the segmentation mask
+  gives the body id, and :attr:`OfficeWorld.body_labels` maps it to the object and its class.
 
 The robot is a collision cylinder moved kinematically as a unicycle (no dynamics are stepped):
 :meth:`OfficeWorld.drive` integrates one control tick and refuses any pose that touches the static
@@ -16,6 +16,7 @@ geometry, which is reported as a collision.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 
@@ -209,7 +210,7 @@ class OfficeWorld:
 
     # ------------------------------------------------------------------ sensing helpers
     def ray_cast(self, origins: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Hit fractions ``[B]`` in [0, 1] of the segments ``origins -> ends`` (1 where nothing hit)."""
+        """Hit fractions ``[B]`` in [0, 1] along the segments ``origins -> ends`` (1: no hit)."""
         if self._static_body < 0:
             return np.ones(len(origins))
         hits = pb.rayTestBatch(origins, ends, numThreads=1, physicsClientId=self.client)
@@ -231,7 +232,5 @@ class OfficeWorld:
         self.close()
 
     def __del__(self) -> None:
-        try:
+        with contextlib.suppress(Exception):  # at interpreter shutdown pybullet may be gone
             self.close()
-        except Exception:  # interpreter shutdown: pybullet may already be gone
-            pass
