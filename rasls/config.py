@@ -192,9 +192,12 @@ class NavigationConfig:
     """A navigation that has not arrived after this much simulated time fails."""
     goal_snap_radius_m: float = 0.5
     """A goal inside an obstacle moves to the nearest free cell within this radius."""
+    start_snap_radius_m: float = 0.3
+    """A robot standing inside the inflated zone (after a close pass) plans from the nearest
+    free cell within this radius."""
 
     def __post_init__(self) -> None:
-        _non_negative(self, "inflation_margin_m", "goal_snap_radius_m")
+        _non_negative(self, "inflation_margin_m", "goal_snap_radius_m", "start_snap_radius_m")
         _positive(self, "goal_tolerance_m", "lookahead_m", "heading_tolerance_rad",
                   "replan_period_s", "timeout_s")
 

@@ -103,7 +103,8 @@ class NearestFrontierPlanner:
         blocked = inflate(belief, self.grid, self.robot.radius_m,
                           self.navigation.inflation_margin_m,
                           unknown_is_free=False, extra_obstacles=semantic > 0)
-        distance = geodesic_distance_m(~blocked, self.grid, pose[:2])
+        distance = geodesic_distance_m(~blocked, self.grid, pose[:2],
+                                       self.navigation.start_snap_radius_m)
         best_cost, best_goal = np.inf, None
         cfg = self.config
         for cluster in frontier_clusters(belief, self.grid, min_size_cells=cfg.min_frontier_cells):

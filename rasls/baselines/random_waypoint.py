@@ -34,7 +34,8 @@ class RandomWaypointPlanner:
                     pose: np.ndarray) -> np.ndarray:
         blocked = inflate(belief, self.grid, self.robot.radius_m,
                           self.navigation.inflation_margin_m, extra_obstacles=semantic > 0)
-        reachable = np.isfinite(geodesic_distance_m(~blocked, self.grid, pose[:2])) & ~blocked
+        reachable = np.isfinite(geodesic_distance_m(~blocked, self.grid, pose[:2],
+                                       self.navigation.start_snap_radius_m)) & ~blocked
         cells = np.argwhere(reachable)
         if len(cells) == 0:
             return pose[:2].copy()

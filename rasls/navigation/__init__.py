@@ -1,0 +1,23 @@
+"""Navigation: inflated costmaps, A* global planning, pure-pursuit path following."""
+
+from rasls.navigation.costmap import (
+    clearance_m,
+    disc_kernel,
+    distance_to_mask_m,
+    inflate,
+    inflate_for,
+)
+from rasls.navigation.follower import PathFollower
+from rasls.navigation.planner import PlanResult, nearest_cell, plan_path
+
+__all__ = [
+    "PathFollower",
+    "PlanResult",
+    "clearance_m",
+    "disc_kernel",
+    "distance_to_mask_m",
+    "inflate",
+    "inflate_for",
+    "nearest_cell",
+    "plan_path",
+]

@@ -9,6 +9,7 @@ import numba
 import numpy as np
 
 from rasls.mapping.grid import GridGeometry
+from rasls.navigation.planner import nearest_cell
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -39,12 +40,14 @@ def _dijkstra_8(passable: np.ndarray, start_row: int, start_col: int) -> np.ndar
     return dist
 
 
-def geodesic_distance_m(passable: np.ndarray, grid: GridGeometry,
-                        start_xy: np.ndarray) -> np.ndarray:
+def geodesic_distance_m(passable: np.ndarray, grid: GridGeometry, start_xy: np.ndarray,
+                        start_snap_radius_m: float = 0.0) -> np.ndarray:
     """Shortest 8-connected path length in metres from ``start_xy`` to every cell (``inf`` where
     unreachable), moving only through ``passable`` cells.
 
-    A start outside the grid or on an impassable cell reaches nothing but itself.
+    A start on an impassable cell (a robot that brushed past an obstacle stands inside its
+    inflation) leaves from the nearest passable cell within ``start_snap_radius_m``, as the planner
+    does; without one, or outside the grid, the start reaches nothing but itself.
 
     Example:
         >>> grid = GridGeometry(0.0, 0.0, 1.0, 1, 4)
@@ -57,6 +60,12 @@ def geodesic_distance_m(passable: np.ndarray, grid: GridGeometry,
     if not grid.contains_cell(np.array([row, col])):
         return dist
     if not passable[row, col]:
-        dist[row, col] = 0.0
-        return dist
+        snapped = nearest_cell(passable, grid, np.asarray(start_xy, dtype=np.float64),
+                               start_snap_radius_m) if start_snap_radius_m > 0 else None
+        if snapped is None:
+            dist[row, col] = 0.0
+            return dist
+        offset_m = float(np.linalg.norm(grid.cell_to_world(snapped) - np.asarray(start_xy)))
+        return _dijkstra_8(passable, int(snapped[0]), int(snapped[1])) * grid.resolution_m \
+            + offset_m
     return _dijkstra_8(passable, row, col) * grid.resolution_m

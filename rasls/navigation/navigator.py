@@ -123,7 +123,7 @@ class Navigator:
                                     base.time_s - start_time, plan_xy, replans)
 
         plan = plan_path(base.blocked(), base.grid, base.pose_estimate[:2], goal_xy,
-                         cfg.goal_snap_radius_m)
+                         cfg.goal_snap_radius_m, start_snap_radius_m=cfg.start_snap_radius_m)
         if not plan.ok:
             return finish(NavigationStatus.from_plan_reason(plan.reason), np.zeros((0, 2)), 0)
         self.follower.set_path(plan.path_xy)
@@ -142,7 +142,8 @@ class Navigator:
                 if _path_blocked(self.follower.remaining_path(), blocked, base.grid,
                                  skip_m=self.robot.radius_m):
                     plan = plan_path(blocked, base.grid, base.pose_estimate[:2], goal_xy,
-                                     cfg.goal_snap_radius_m)
+                                     cfg.goal_snap_radius_m,
+                                     start_snap_radius_m=cfg.start_snap_radius_m)
                     replans += 1
                     if not plan.ok:
                         return finish(NavigationStatus.from_plan_reason(plan.reason),
