@@ -195,11 +195,27 @@ class NavigationConfig:
     start_snap_radius_m: float = 0.3
     """A robot standing inside the inflated zone (after a close pass) plans from the nearest
     free cell within this radius."""
+    clearance_weight: float = 2.0
+    """A* cost added to a cell next to the blocked zone, fading to 0 at ``clearance_falloff_m``
+    (0 disables it), so that paths keep off walls when there is room."""
+    clearance_falloff_m: float = 0.3
+    slowdown_distance_m: float = 0.5
+    """Within this distance of the goal the follower's speed scales down linearly (0: never)."""
+    turn_gain_per_s: float = 2.0
+    """Angular speed per radian of heading error when turning in place, 1/s."""
+    turn_resume_fraction: float = 0.5
+    """Turning in place ends below this share of ``heading_tolerance_rad`` (hysteresis)."""
+    max_corner_cut_m: float = 0.05
+    """The pursuit point is pulled back so the robot cuts path corners by at most this (0: plain
+    pure pursuit)."""
 
     def __post_init__(self) -> None:
-        _non_negative(self, "inflation_margin_m", "goal_snap_radius_m", "start_snap_radius_m")
+        _non_negative(self, "inflation_margin_m", "goal_snap_radius_m", "start_snap_radius_m",
+                      "clearance_weight", "slowdown_distance_m", "max_corner_cut_m")
         _positive(self, "goal_tolerance_m", "lookahead_m", "heading_tolerance_rad",
-                  "replan_period_s", "timeout_s")
+                  "replan_period_s", "timeout_s", "clearance_falloff_m", "turn_gain_per_s")
+        _require(0 < self.turn_resume_fraction <= 1, "NavigationConfig", "turn_resume_fraction",
+                 "must lie in (0, 1]", self.turn_resume_fraction)
 
 
 @dataclass(frozen=True)

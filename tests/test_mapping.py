@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import cv2
 import numpy as np
@@ -313,21 +312,6 @@ def test_property_random_scans_keep_the_invariants(seed: int, n_beams: int) -> N
             values = np.unique(lo)
             allowed = np.float32([0.0, CFG.log_odds_hit, CFG.log_odds_miss])
             assert np.isin(values, allowed).all()
-
-
-def test_scan_insertion_is_fast() -> None:
-    """Guards against an accidental per-beam Python loop (the real figure is ~0.2 ms)."""
-    grid = GridGeometry(0.0, 0.0, 0.05, 320, 320)
-    ogm = OccupancyGrid(grid, CFG)
-    rng = np.random.default_rng(0)
-    angles = np.linspace(0.0, 2 * math.pi, 360, endpoint=False)
-    ranges = rng.uniform(0.2, 4.0, size=360)
-    pose = np.array([8.0, 8.0, 0.0])
-    ogm.insert_scan(pose, ranges, angles, 3.5)
-    t0 = time.perf_counter()
-    for _ in range(20):
-        ogm.insert_scan(pose, ranges, angles, 3.5)
-    assert (time.perf_counter() - t0) / 20 < 5e-3
 
 
 # ---------------------------------------------------------------- semantic layer

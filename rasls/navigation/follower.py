@@ -115,17 +115,14 @@ class PathFollower:
 
     Args:
         robot: speed limits (``max_linear_speed_mps``, ``max_angular_speed_radps``).
-        config: ``lookahead_m``, ``heading_tolerance_rad``, ``goal_tolerance_m``.
-        slowdown_distance_m: within this distance of the goal the linear speed scales down linearly
-            with the distance (default 0.5 m; 0 disables slowing down).
-        turn_gain_per_s: angular speed per radian of heading error when turning in place, 1/s
-            (default 2.0), capped at the robot's limit.
-        resume_fraction: turning in place ends once the heading error is below this fraction of
-            ``heading_tolerance_rad`` (default 0.5; hysteresis against dithering).
-        max_corner_cut_m: the lookahead point is pulled back to the first path vertex that would
-            lie more than this far off the straight line from the robot to it, so the robot drives
-            (almost) into sharp corners and turns there instead of cutting them by up to about
-            half the lookahead (default 0.05 m; ``None`` or 0: plain pure pursuit).
+        config: ``lookahead_m``, ``heading_tolerance_rad``, ``goal_tolerance_m``,
+            ``slowdown_distance_m`` (linear slow-down near the goal), ``turn_gain_per_s`` (turning
+            in place, capped at the robot's limit), ``turn_resume_fraction`` (turning ends below
+            this share of the heading tolerance: hysteresis against dithering) and
+            ``max_corner_cut_m`` (the lookahead point is pulled back to the first path vertex that
+            would lie more than this far off the straight line from the robot, so the robot drives
+            into sharp corners and turns there instead of cutting them by up to half the
+            lookahead; 0: plain pure pursuit).
 
     Example:
         >>> f = PathFollower(RobotConfig(), NavigationConfig())
@@ -139,24 +136,13 @@ class PathFollower:
         self,
         robot: RobotConfig,
         config: NavigationConfig,
-        *,
-        slowdown_distance_m: float = 0.5,
-        turn_gain_per_s: float = 2.0,
-        resume_fraction: float = 0.5,
-        max_corner_cut_m: float | None = 0.05,
     ) -> None:
-        if slowdown_distance_m < 0:
-            raise ValueError(f"slowdown_distance_m must be >= 0, got {slowdown_distance_m}")
-        if turn_gain_per_s <= 0:
-            raise ValueError(f"turn_gain_per_s must be positive, got {turn_gain_per_s}")
-        if not 0 < resume_fraction <= 1:
-            raise ValueError(f"resume_fraction must lie in (0, 1], got {resume_fraction}")
         self.robot = robot
         self.config = config
-        self.slowdown_distance_m = float(slowdown_distance_m)
-        self.turn_gain_per_s = float(turn_gain_per_s)
-        self.resume_fraction = float(resume_fraction)
-        self.max_corner_cut_m = float(max_corner_cut_m or 0.0)
+        self.slowdown_distance_m = float(config.slowdown_distance_m)
+        self.turn_gain_per_s = float(config.turn_gain_per_s)
+        self.resume_fraction = float(config.turn_resume_fraction)
+        self.max_corner_cut_m = float(config.max_corner_cut_m)
         self._path = np.zeros((0, 2))
         self._cum = np.zeros(0)
         self._progress_m = 0.0

@@ -11,7 +11,7 @@ import numpy as np
 from rasls.config import NavigationConfig, RobotConfig
 from rasls.mapping.grid import GridGeometry
 from rasls.navigation.follower import PathFollower
-from rasls.navigation.planner import plan_path
+from rasls.navigation.planner import PlanResult, plan_path
 
 
 class NavigationStatus(enum.IntEnum):
@@ -110,7 +110,15 @@ class Navigator:
         self.config = config
         self.follower = PathFollower(robot, config)
 
+    def _plan(self, blocked: np.ndarray, base: MobileBase, goal_xy: np.ndarray) -> PlanResult:
+        cfg = self.config
+        return plan_path(blocked, base.grid, base.pose_estimate[:2], goal_xy,
+                         cfg.goal_snap_radius_m, start_snap_radius_m=cfg.start_snap_radius_m,
+                         clearance_weight=cfg.clearance_weight,
+                         clearance_falloff_m=cfg.clearance_falloff_m)
+
     def navigate(self, base: MobileBase, goal_xy: np.ndarray) -> NavigationResult:
+        """Drive ``base`` to ``goal_xy`` (metres); see the class docstring for how it ends."""
         cfg = self.config
         goal_xy = np.asarray(goal_xy, dtype=np.float64)
         start_time = base.time_s
@@ -122,8 +130,7 @@ class Navigator:
             return NavigationResult(status, trajectory, float(steps.sum()),
                                     base.time_s - start_time, plan_xy, replans)
 
-        plan = plan_path(base.blocked(), base.grid, base.pose_estimate[:2], goal_xy,
-                         cfg.goal_snap_radius_m, start_snap_radius_m=cfg.start_snap_radius_m)
+        plan = self._plan(base.blocked(), base, goal_xy)
         if not plan.ok:
             return finish(NavigationStatus.from_plan_reason(plan.reason), np.zeros((0, 2)), 0)
         self.follower.set_path(plan.path_xy)
@@ -141,9 +148,7 @@ class Navigator:
                 blocked = base.blocked()
                 if _path_blocked(self.follower.remaining_path(), blocked, base.grid,
                                  skip_m=self.robot.radius_m):
-                    plan = plan_path(blocked, base.grid, base.pose_estimate[:2], goal_xy,
-                                     cfg.goal_snap_radius_m,
-                                     start_snap_radius_m=cfg.start_snap_radius_m)
+                    plan = self._plan(blocked, base, goal_xy)
                     replans += 1
                     if not plan.ok:
                         return finish(NavigationStatus.from_plan_reason(plan.reason),
