@@ -1,0 +1,179 @@
+"""The waypoint environment: TorchRL and Gymnasium contracts, episodes, bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from conftest import box_room
+from gymnasium.utils.env_checker import check_env
+from tensordict import TensorDict
+from torchrl.envs.utils import check_env_specs
+
+from rasls.baselines.frontier import NearestFrontierPlanner
+from rasls.config import ConfigError, EpisodeConfig, LidarConfig, WorldConfig, from_mapping
+from rasls.env import GYM_ID, RASLSEnv
+from rasls.env.render import render_episode
+from rasls.mapping import FREE, OCCUPIED, UNKNOWN
+from rasls.navigation.navigator import NavigationStatus
+from rasls.scene.embedded import load_embedded
+from rasls.scene.model import SceneObject
+
+
+def small_config(**episode) -> WorldConfig:
+    return WorldConfig(episode=EpisodeConfig(**episode),
+                       mapping=dataclasses.replace(WorldConfig().mapping, map_size_m=(6.0, 5.0)))
+
+
+@pytest.fixture
+def room_env():
+    desk = SceneObject("office_desk", (4.0, 3.5), (1.4, 0.7, 0.75))
+    env = RASLSEnv(box_room(6.0, 5.0, objects=(desk,), start=(1.0, 1.0, 0.0)),
+                   small_config(max_decision_steps=4))
+    yield env
+    env.close()
+
+
+def step(env: RASLSEnv, xy) -> TensorDict:
+    return env.step(TensorDict({"action": torch.tensor(xy, dtype=torch.float32)}, []))["next"]
+
+
+def test_check_env_specs(room_env):
+    room_env.set_seed(0)
+    check_env_specs(room_env)
+
+
+def test_reset_observation_is_a_first_scan(room_env):
+    td = room_env.reset(seed=0)
+    belief = td["belief"].numpy()
+    assert td["belief"].dtype == torch.uint8 and belief.shape == room_env.map_shape
+    assert set(np.unique(belief)) <= {UNKNOWN, FREE, OCCUPIED}
+    assert (belief == FREE).any() and (belief == OCCUPIED).any()
+    assert 0.0 < float(td["coverage"]) < 1.0
+    np.testing.assert_allclose(td["pose"].numpy(), [1.0, 1.0, 0.0], atol=1e-6)
+
+
+def test_step_drives_to_the_waypoint_and_reports_travel(room_env):
+    room_env.reset(seed=0)
+    nxt = step(room_env, [3.0, 1.0])
+    assert NavigationStatus(int(nxt["nav_status"])) == NavigationStatus.REACHED
+    assert not bool(nxt["nav_failed"]) and not bool(nxt["collision"])
+    np.testing.assert_allclose(nxt["pose"][:2].numpy(), [3.0, 1.0], atol=0.2)
+    assert float(nxt["travel_m"]) == pytest.approx(2.0, abs=0.25)
+    # Driving 2 m at <= 0.26 m/s takes at least 7.7 s of simulated time.
+    assert float(nxt["elapsed_s"]) >= 2.0 / 0.26 - 0.2
+    assert float(nxt["episode_travel_m"]) == pytest.approx(float(nxt["travel_m"]))
+    assert float(nxt["reward"]) > 0  # new free area was seen on the way
+
+
+def test_bad_waypoints_fail_the_step_without_crashing(room_env):
+    room_env.reset(seed=0)
+    outside = step(room_env, [5.9, -3.0])
+    assert NavigationStatus(int(outside["nav_status"])) == NavigationStatus.GOAL_OUTSIDE_MAP
+    assert bool(outside["nav_failed"]) and not bool(outside["done"])
+    unseen = step(room_env, [5.6, 4.6])  # 5.7 m away, beyond the lidar's 3.5 m: still unknown
+    assert NavigationStatus(int(unseen["nav_status"])) == NavigationStatus.GOAL_IN_OBSTACLE
+    # Two failures in a row end the episode as a crash.
+    assert bool(unseen["terminated"]) and bool(unseen["done"])
+    assert float(unseen["travel_m"]) == 0.0
+    with pytest.raises(ValueError, match="finite"):
+        room_env.reset(seed=0)
+        step(room_env, [float("nan"), 1.0])
+
+
+def test_waypoint_inside_furniture_snaps_to_free_space(room_env):
+    room_env.reset(seed=0)
+    step(room_env, [2.5, 2.5])  # look at the desk first so its footprint is known
+    nxt = step(room_env, [1.5, 4.3])
+    assert NavigationStatus(int(nxt["nav_status"])) == NavigationStatus.REACHED
+
+
+def test_step_budget_truncates(room_env):
+    td = room_env.reset(seed=0)
+    for i in range(4):
+        td = step(room_env, [1.0 + 0.5 * (i % 2), 1.0])
+    assert bool(td["truncated"]) and not bool(td["terminated"]) and bool(td["done"])
+
+
+def test_same_seed_same_trajectory():
+    scene = load_embedded("val")[1]
+    config = WorldConfig(lidar=LidarConfig(range_noise_std_m=0.02),
+                         episode=EpisodeConfig(max_decision_steps=3))
+
+    def rollout(seed: int) -> TensorDict:
+        env = RASLSEnv(scene, config)
+        env.set_seed(seed)
+        td = env.rollout(3, NearestFrontierPlanner(env.grid))
+        env.close()
+        return td
+
+    a, b, c = rollout(7), rollout(7), rollout(8)
+    for key in (("next", "pose"), ("next", "coverage"), ("next", "belief")):
+        assert torch.equal(a[key], b[key])
+    assert not torch.equal(a["next", "belief"], c["next", "belief"])  # other lidar noise
+
+
+def test_scenes_rotate_every_few_episodes():
+    scenes = load_embedded("val")[:2]
+    env = RASLSEnv(scenes, WorldConfig(episode=EpisodeConfig(episodes_per_scene=2)))
+    env.set_seed(0)
+    names = []
+    for _ in range(5):
+        env.reset()
+        names.append(env.scene.name)
+    env.close()
+    first, second = scenes[0].name, scenes[1].name
+    assert names == [first, first, second, second, first]
+
+
+def test_scene_larger_than_the_map_is_refused():
+    big = box_room(20.0, 5.0)
+    with pytest.raises(ValueError, match="larger than the map"):
+        RASLSEnv(big)
+
+
+def test_config_values_out_of_range_are_refused_by_name():
+    with pytest.raises(ConfigError, match=r"LidarConfig.max_range_m = -1"):
+        from_mapping(WorldConfig, {"lidar": {"max_range_m": -1}})
+    with pytest.raises(ConfigError, match=r"unknown key\(s\) \['beams'\]"):
+        from_mapping(WorldConfig, {"lidar": {"beams": 10}})
+    with pytest.raises(ConfigError, match="success_coverage"):
+        EpisodeConfig(success_coverage=1.5)
+
+
+def test_gymnasium_registration_passes_the_checker():
+    env = gym.make(GYM_ID, scenes="val",
+                   config={"episode": {"max_decision_steps": 3}}).unwrapped
+    check_env(env, skip_render_check=True)
+    obs, info = env.reset(seed=0)
+    assert obs["belief"].dtype == np.uint8 and info["scene"] == "office_val_00"
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    assert isinstance(reward, float) and isinstance(terminated, bool)
+    assert isinstance(truncated, bool) and set(obs) == set(env.observation_space.spaces)
+    env.close()
+
+
+def test_frontier_baseline_explores_a_small_validation_scene():
+    scene = min(load_embedded("val"), key=lambda s: s.size_m[0] * s.size_m[1])
+    env = RASLSEnv(scene)
+    env.set_seed(0)
+    rollout = env.rollout(64, NearestFrontierPlanner(env.grid))
+    env.close()
+    final = rollout[-1]["next"]
+    assert float(final["coverage"]) >= 0.95
+    assert bool(final["terminated"])
+    assert rollout.shape[0] < 64
+
+
+def test_episode_renders_to_png(room_env, tmp_path):
+    room_env.set_seed(0)
+    rollout = room_env.rollout(2, NearestFrontierPlanner(room_env.grid))
+    sim = room_env.sim
+    out = render_episode(sim.belief(), sim.semantic.bits, sim.grid,
+                         room_env.last_navigation.trajectory[:, :2],
+                         rollout["next", "pose"][:, :2].numpy(), tmp_path / "episode.png")
+    assert out.stat().st_size > 10_000
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
