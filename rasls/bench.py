@@ -1,6 +1,6 @@
 """``python -m rasls.bench``: speed figures of the office world, printed as one JSON object.
 
-    python -m rasls.bench [steps=40] [repeats=200] [scene=val]
+    python -m rasls.bench [steps=40] [repeats=200] [scene=val] [camera=WIDTHxHEIGHT]
 
 Measured on the first scene of ``scene`` (the embedded validation set by default) with the lidar
 and camera at their configured rates during motion, all in one process on one thread:
@@ -15,6 +15,7 @@ and camera at their configured rates during motion, all in one process on one th
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 import time
@@ -31,7 +32,7 @@ from rasls.env.gym import resolve_scenes
 from rasls.env.simulation import OfficeSimulation
 from rasls.env.waypoint_env import RASLSEnv
 
-DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0}
+DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": ""}
 
 
 def _ms_per_call(fn: Callable[[], object], repeats: int) -> float:
@@ -89,10 +90,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     torch.set_num_threads(1)
     config = WorldConfig()
+    if args["camera"]:
+        try:
+            width, height = (int(v) for v in args["camera"].lower().split("x"))
+            config = dataclasses.replace(config, camera=dataclasses.replace(
+                config.camera, width_px=width, height_px=height))
+        except ValueError as err:
+            print(f"rasls.bench: camera={args['camera']!r}: expected WIDTHxHEIGHT ({err})",
+                  file=sys.stderr)
+            return 2
     env = RASLSEnv(scene, config)
-    figures: dict[str, object] = {"scene": scene.name, "map_cells": list(env.map_shape),
-                                  "lidar_hz": config.lidar.rate_hz,
-                                  "camera_hz": config.camera.rate_hz}
+    figures: dict[str, object] = {
+        "scene": scene.name, "map_cells": list(env.map_shape),
+        "lidar_hz": config.lidar.rate_hz, "lidar_beams": config.lidar.num_beams,
+        "camera_hz": config.camera.rate_hz,
+        "camera_px": [config.camera.width_px, config.camera.height_px],
+    }
     figures.update(environment_figures(env, args["steps"], args["seed"]))
     env.reset()
     assert env.sim is not None

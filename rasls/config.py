@@ -85,10 +85,15 @@ class LidarConfig:
 
 @dataclass(frozen=True)
 class CameraConfig:
-    """A forward-looking depth camera rendered with pybullet's CPU renderer."""
+    """A forward-looking depth camera rendered with pybullet's CPU renderer.
 
-    width_px: int = 96
-    height_px: int = 72
+    The default 64 x 48 keeps the world above 100 simulated seconds per wall second with the camera
+    at 2 Hz; the CPU renderer's cost grows with the pixel count (``python -m rasls.bench
+    camera=160x120`` measures a larger image).
+    """
+
+    width_px: int = 64
+    height_px: int = 48
     horizontal_fov_deg: float = 60.0
     near_m: float = 0.1
     far_m: float = 5.0

@@ -101,7 +101,7 @@ class OfficeSimulation:
         self.semantic.reset()
         self.path_length_m = 0.0
         self.collisions = 0
-        self.detections: list[Detection] = []
+        self.last_detections: list[Detection] = []
         self._last_odometry_pose = self.world.robot_pose
         self._next_scan_s = 0.0
         self._next_frame_s = 0.0
@@ -120,7 +120,7 @@ class OfficeSimulation:
             found = self.detector.detect(self.camera.capture(), self.rng)
             for detection in found:
                 self.semantic.add_footprint(detection.class_index, detection.footprint_xy)
-            self.detections.extend(found)
+            self.last_detections = found
             self._next_frame_s = now + 1.0 / self.config.camera.rate_hz
 
     def tick(self, linear_mps: float, angular_radps: float) -> bool:

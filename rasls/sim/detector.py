@@ -29,6 +29,9 @@ CLASS_DEPTH_PRIOR_M: tuple[float, ...] = (0.7, 0.5, 0.9, 0.45, 0.85, 0.55)
 """Typical footprint depth of each class of ``SEMANTIC_CLASSES`` (desk, chair, table, chair, sofa,
 coffee table), in metres: what the footprint estimate extends a shallow view to."""
 
+FOOTPRINT_POINTS = 256
+"""At most this many of an object's pixels (evenly strided) are back-projected for its footprint."""
+
 FALSE_DETECTION_MIN_CONFIDENCE = 0.3
 """False detections get a confidence drawn uniformly between this and the true confidence."""
 
@@ -70,23 +73,23 @@ def estimate_footprint(points_xy: np.ndarray, eye_xy: np.ndarray,
     growing away from the camera.
     """
     (cx, cy), (w, h), angle_deg = cv2.minAreaRect(points_xy.astype(np.float32))
-    centre = np.array([cx, cy], dtype=np.float64)
     a = math.radians(angle_deg)
-    axes = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
-    extents = np.array([w, h], dtype=np.float64)
-    view = centre - eye_xy
-    view_norm = np.linalg.norm(view)
-    if view_norm > 0:
-        view /= view_norm
-        depth_axis = int(np.argmax(np.abs(axes @ view)))
-        missing = depth_prior_m - extents[depth_axis]
+    axes = [(math.cos(a), math.sin(a)), (-math.sin(a), math.cos(a))]
+    extents = [w, h]
+    vx, vy = cx - float(eye_xy[0]), cy - float(eye_xy[1])
+    norm = math.hypot(vx, vy)
+    if norm > 0:
+        along = [ax * vx / norm + ay * vy / norm for ax, ay in axes]
+        k = 0 if abs(along[0]) >= abs(along[1]) else 1
+        missing = depth_prior_m - extents[k]
         if missing > 0:
-            direction = axes[depth_axis] * np.sign(axes[depth_axis] @ view)
-            centre = centre + direction * missing / 2
-            extents[depth_axis] = depth_prior_m
-    half = extents / 2
-    signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=np.float64)
-    return centre + (signs * half) @ axes
+            sign = math.copysign(missing / 2, along[k])
+            cx, cy = cx + axes[k][0] * sign, cy + axes[k][1] * sign
+            extents[k] = depth_prior_m
+    hx, hy = extents[0] / 2, extents[1] / 2
+    (ax, ay), (bx, by) = axes
+    return np.array([[cx + sx * hx * ax + sy * hy * bx, cy + sx * hx * ay + sy * hy * by]
+                     for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
 
 
 class SegmentationDetector:
@@ -113,25 +116,37 @@ class SegmentationDetector:
                  depth_prior_m: Sequence[float] = CLASS_DEPTH_PRIOR_M) -> None:
         self.config = config or DetectorConfig()
         self.depth_prior_m = tuple(depth_prior_m)
-        self._class_of_body = {uid: lab.class_index for uid, lab in labels.items()
-                               if lab.class_index is not None}
-        if self._class_of_body and max(self._class_of_body.values()) >= len(self.depth_prior_m):
+        classes = {uid: lab.class_index for uid, lab in labels.items()
+                   if lab.class_index is not None}
+        if classes and max(classes.values()) >= len(self.depth_prior_m):
             raise ValueError("depth_prior_m needs one entry per semantic class")
+        # Class of each body id, shifted by one so that the background id -1 maps to entry 0.
+        self._class_of_id = np.full(max(labels, default=0) + 2, -1, dtype=np.int64)
+        for uid, class_index in classes.items():
+            self._class_of_id[uid + 1] = class_index
 
     def detect(self, frame: CameraFrame, rng: np.random.Generator) -> list[Detection]:
         cfg = self.config
         detections: list[Detection] = []
-        ids, counts = np.unique(frame.body_ids, return_counts=True)
-        for uid, count in zip(ids.tolist(), counts.tolist(), strict=True):
-            class_index = self._class_of_body.get(uid)
-            if class_index is None or count < cfg.min_pixels:
-                continue
-            if cfg.miss_rate > 0 and rng.random() < cfg.miss_rate:
-                continue
-            rows, cols = np.nonzero(frame.body_ids == uid)
-            detection = self._detection(frame, rows, cols, class_index, cfg.confidence, rng)
-            if detection is not None:
-                detections.append(detection)
+        ids = frame.body_ids.ravel()
+        lookup = np.clip(ids + 1, 0, len(self._class_of_id) - 1)
+        pixels = np.flatnonzero(self._class_of_id[lookup] >= 0)
+        if len(pixels):
+            # Group the semantic pixels by body id in one sort.
+            pixels = pixels[np.argsort(ids[pixels], kind="stable")]
+            uids, starts, counts = np.unique(ids[pixels], return_index=True, return_counts=True)
+            width = frame.body_ids.shape[1]
+            for uid, start, count in zip(uids.tolist(), starts.tolist(), counts.tolist(),
+                                         strict=True):
+                if count < cfg.min_pixels:
+                    continue
+                if cfg.miss_rate > 0 and rng.random() < cfg.miss_rate:
+                    continue
+                rows, cols = np.divmod(pixels[start:start + count], width)
+                detection = self._detection(frame, rows, cols, int(self._class_of_id[uid + 1]),
+                                            cfg.confidence, rng)
+                if detection is not None:
+                    detections.append(detection)
         if cfg.false_detection_rate > 0:
             for _ in range(rng.poisson(cfg.false_detection_rate)):
                 detection = self._false_detection(frame, rng)
@@ -153,14 +168,14 @@ class SegmentationDetector:
             return None
         if cfg.depth_jitter_m > 0:
             depth = depth + rng.normal(0.0, cfg.depth_jitter_m)
-        box = np.array([cols.min(), rows.min(), cols.max(), rows.max()], dtype=np.float64)
+        box = [float(cols.min()), float(rows.min()), float(cols.max()), float(rows.max())]
         if cfg.box_jitter_px > 0:
-            box = box + rng.normal(0.0, cfg.box_jitter_px, size=4)
+            box = (np.asarray(box) + rng.normal(0.0, cfg.box_jitter_px, size=4)).tolist()
         height, width = frame.depth_m.shape
-        u0, v0, u1, v1 = np.round(box).astype(int)
-        u0, u1 = sorted((int(np.clip(u0, 0, width - 1)), int(np.clip(u1, 0, width - 1))))
-        v0, v1 = sorted((int(np.clip(v0, 0, height - 1)), int(np.clip(v1, 0, height - 1))))
-        points = frame.points_world(rows, cols, depth)
+        u0, u1 = sorted(min(max(round(box[i]), 0), width - 1) for i in (0, 2))
+        v0, v1 = sorted(min(max(round(box[i]), 0), height - 1) for i in (1, 3))
+        stride = max(1, len(depth) // FOOTPRINT_POINTS)
+        points = frame.points_world(rows[::stride], cols[::stride], depth[::stride])
         footprint = estimate_footprint(points[:, :2], frame.eye_xyz[:2],
                                        self.depth_prior_m[class_index])
         return Detection(class_index, (u0, v0, u1, v1), float(confidence), footprint, distance)

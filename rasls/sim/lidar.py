@@ -31,29 +31,31 @@ class Lidar:
         self.config = config or LidarConfig()
         n = self.config.num_beams
         self.angles_rad = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
-        self._unit = np.stack([np.cos(self.angles_rad), np.sin(self.angles_rad)], axis=1)
-        self._origins = np.zeros((n, 3))
-        self._ends = np.zeros((n, 3))
+        # Beam end points at full range in the robot frame, rotated and shifted per scan.
+        self._reach = self.config.max_range_m * np.stack(
+            [np.cos(self.angles_rad), np.sin(self.angles_rad)], axis=1)
+        self._origins = np.full((n, 3), self.config.mount_height_m)
+        self._ends = np.full((n, 3), self.config.mount_height_m)
 
     def scan(self, rng: np.random.Generator) -> LidarScan:
         """One sweep from the robot's true pose at the world's current time."""
         cfg = self.config
         x, y, yaw = self.world.robot_pose
         c, s = np.cos(yaw), np.sin(yaw)
-        directions = self._unit @ np.array([[c, s], [-s, c]])
-        self._origins[:, 0], self._origins[:, 1], self._origins[:, 2] = x, y, cfg.mount_height_m
-        self._ends[:, :2] = self._origins[:, :2] + cfg.max_range_m * directions
-        self._ends[:, 2] = cfg.mount_height_m
+        self._origins[:, 0], self._origins[:, 1] = x, y
+        self._ends[:, 0] = x + self._reach[:, 0] * c - self._reach[:, 1] * s
+        self._ends[:, 1] = y + self._reach[:, 0] * s + self._reach[:, 1] * c
         fraction = self.world.ray_cast(self._origins, self._ends)
+        missed = fraction >= 1.0
         ranges = fraction * cfg.max_range_m
-        hit = fraction < 1.0
         if cfg.range_noise_std_m > 0:
-            ranges = ranges + rng.normal(0.0, cfg.range_noise_std_m, size=ranges.shape)
-        ranges = np.where(hit, ranges, np.inf)
-        ranges[hit & (ranges < cfg.min_range_m)] = np.nan
+            ranges += rng.normal(0.0, cfg.range_noise_std_m, size=ranges.shape)
+        ranges[missed] = np.inf
+        ranges[ranges < cfg.min_range_m] = np.nan
         return LidarScan(
             ranges_m=ranges,
             angles_rad=self.angles_rad,
             max_range_m=cfg.max_range_m,
+            min_range_m=cfg.min_range_m,
             timestamp_s=self.world.time_s,
         )

@@ -6,8 +6,9 @@ The world runs pybullet in ``DIRECT`` mode (no GUI) and keeps two representation
 * one static, collision-only triangle mesh of all walls and furniture, which the lidar's
   ``rayTestBatch`` and the robot's contact test run against (one bounding-volume hierarchy is about
   three times faster for ray casts than one body per part);
-* one visual-only body per wall and per object, which the camera renders; the segmentation mask
-  gives the body id, and :attr:`OfficeWorld.body_labels` maps it to the object and its class.
+* one visual-only body per object (and one for all walls), which the camera renders; the
+  segmentation mask gives the body id, and :attr:`OfficeWorld.body_labels` maps it to the object
+  and its class.
 
 The robot is a collision cylinder moved kinematically as a unicycle (no dynamics are stepped):
 :meth:`OfficeWorld.drive` integrates one control tick and refuses any pose that touches the static
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +38,13 @@ _BOX_TRIANGLES = np.array(
 )
 _WALL_RGBA = (0.75, 0.75, 0.72, 1.0)
 _FURNITURE_RGBA = (0.55, 0.40, 0.25, 1.0)
+_STATIC_GROUP = 1
+"""Collision group of the static geometry; rays test only this group, not the robot itself."""
+_ROBOT_GROUP = 2
+_MAX_SHAPES_PER_BODY = 16
+"""pybullet's ``createVisualShapeArray`` overruns a buffer (and crashes) past 16 coloured shapes."""
+_HIT_FRACTION = operator.itemgetter(2)
+"""Field of a ``rayTestBatch`` result: the hit fraction along the ray."""
 _ROBOT_MASS_KG = 1.0
 """Non-zero so that Bullet computes contacts against the static mesh; no dynamics are stepped."""
 
@@ -117,10 +126,15 @@ class OfficeWorld:
             flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
             physicsClientId=self.client,
         )
-        return pb.createMultiBody(0, shape, -1, [0, 0, 0], physicsClientId=self.client)
+        body = pb.createMultiBody(0, shape, -1, [0, 0, 0], physicsClientId=self.client)
+        pb.setCollisionFilterGroupMask(body, -1, _STATIC_GROUP, _STATIC_GROUP | _ROBOT_GROUP,
+                                       physicsClientId=self.client)
+        return body
 
     def _visual_body(self, boxes: list[Box], rgba: tuple[float, ...]) -> int:
-        """One visual-only body made of ``boxes`` (world poses), placed at the origin."""
+        """One visual-only body made of ``boxes`` (world poses, at most 16), at the origin."""
+        if len(boxes) > _MAX_SHAPES_PER_BODY:
+            raise ValueError(f"a visual body holds at most {_MAX_SHAPES_PER_BODY} boxes")
         shape = pb.createVisualShapeArray(
             shapeTypes=[pb.GEOM_BOX] * len(boxes),
             halfExtents=[list(b.half_extents) for b in boxes],
@@ -132,8 +146,11 @@ class OfficeWorld:
         return pb.createMultiBody(0, -1, shape, [0, 0, 0], physicsClientId=self.client)
 
     def _build_visual_bodies(self) -> None:
-        for wall in self.scene.walls:
-            uid = self._visual_body([wall_box(wall)], _WALL_RGBA)
+        # Walls share as few bodies as possible: the renderer's cost grows with the number of
+        # bodies, and walls need no instance segmentation.
+        walls = [wall_box(w) for w in self.scene.walls]
+        for first in range(0, len(walls), _MAX_SHAPES_PER_BODY):
+            uid = self._visual_body(walls[first:first + _MAX_SHAPES_PER_BODY], _WALL_RGBA)
             self.body_labels[uid] = BodyLabel(None, None)
         for index, obj in enumerate(self.scene.objects):
             uid = self._visual_body(object_boxes(obj), _FURNITURE_RGBA)
@@ -146,7 +163,11 @@ class OfficeWorld:
             physicsClientId=self.client,
         )
         pb.setGravity(0, 0, 0, physicsClientId=self.client)
-        return pb.createMultiBody(_ROBOT_MASS_KG, shape, -1, [0, 0, 0], physicsClientId=self.client)
+        body = pb.createMultiBody(_ROBOT_MASS_KG, shape, -1, [0, 0, 0],
+                                  physicsClientId=self.client)
+        pb.setCollisionFilterGroupMask(body, -1, _ROBOT_GROUP, _STATIC_GROUP,
+                                       physicsClientId=self.client)
+        return body
 
     # ------------------------------------------------------------------ robot
     @property
@@ -155,9 +176,9 @@ class OfficeWorld:
         return self._pose.copy()
 
     def _place_robot(self, pose: np.ndarray) -> None:
-        z = self.robot_config.body_height_m / 2
+        x, y, yaw = pose.tolist()
         pb.resetBasePositionAndOrientation(
-            self._robot_body, [pose[0], pose[1], z], _quaternion_z(pose[2]),
+            self._robot_body, (x, y, self.robot_config.body_height_m / 2), _quaternion_z(yaw),
             physicsClientId=self.client,
         )
 
@@ -189,9 +210,10 @@ class OfficeWorld:
         advances by ``duration_s`` either way.
         """
         cfg = self.robot_config
-        v = float(np.clip(linear_mps, -cfg.max_linear_speed_mps, cfg.max_linear_speed_mps))
-        w = float(np.clip(angular_radps, -cfg.max_angular_speed_radps, cfg.max_angular_speed_radps))
-        x, y, yaw = self._pose
+        v = min(max(float(linear_mps), -cfg.max_linear_speed_mps), cfg.max_linear_speed_mps)
+        w = min(max(float(angular_radps), -cfg.max_angular_speed_radps),
+                cfg.max_angular_speed_radps)
+        x, y, yaw = self._pose.tolist()
         new_yaw = yaw + w * duration_s
         if abs(w) > 1e-9:
             x += v / w * (math.sin(new_yaw) - math.sin(yaw))
@@ -206,18 +228,17 @@ class OfficeWorld:
             self._place_robot(self._pose)
             return DriveResult(self._pose.copy(), True)
         self._pose = candidate
-        return DriveResult(self._pose.copy(), False)
+        return DriveResult(candidate.copy(), False)
 
     # ------------------------------------------------------------------ sensing helpers
     def ray_cast(self, origins: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """Hit fractions ``[B]`` in [0, 1] along the segments ``origins -> ends`` (1: no hit)."""
         if self._static_body < 0:
             return np.ones(len(origins))
-        hits = pb.rayTestBatch(origins, ends, numThreads=1, physicsClientId=self.client)
-        fractions = np.fromiter((h[2] for h in hits), dtype=np.float64, count=len(hits))
-        hit_ids = np.fromiter((h[0] for h in hits), dtype=np.int64, count=len(hits))
-        fractions[hit_ids < 0] = 1.0
-        return fractions
+        hits = pb.rayTestBatch(origins, ends, numThreads=1, collisionFilterMask=_STATIC_GROUP,
+                               physicsClientId=self.client)
+        # pybullet reports a hit fraction of 1.0 for a ray that met nothing.
+        return np.fromiter(map(_HIT_FRACTION, hits), dtype=np.float64, count=len(hits))
 
     def close(self) -> None:
         """Disconnect the physics server (idempotent)."""
