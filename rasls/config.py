@@ -185,6 +185,10 @@ class NavigationConfig:
     """Clearance kept beyond the robot radius around occupied cells."""
     unknown_is_free: bool = False
     """Whether A* may plan through unknown cells (optimistic planning)."""
+    unknown_gap_cells: int = 1
+    """Unknown slivers up to about twice this many cells wide inside mapped free space (gaps
+    between diverging beams, leg shadows) are planned through as free; 0 blocks every unknown
+    cell."""
     goal_tolerance_m: float = 0.15
     lookahead_m: float = 0.4
     """Pure-pursuit lookahead distance along the path."""
@@ -221,6 +225,9 @@ class NavigationConfig:
                   "replan_period_s", "timeout_s", "clearance_falloff_m", "turn_gain_per_s")
         _require(0 < self.turn_resume_fraction <= 1, "NavigationConfig", "turn_resume_fraction",
                  "must lie in (0, 1]", self.turn_resume_fraction)
+        _require(isinstance(self.unknown_gap_cells, int) and self.unknown_gap_cells >= 0,
+                 "NavigationConfig", "unknown_gap_cells", "must be an integer >= 0",
+                 self.unknown_gap_cells)
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from rasls.config import ConfigError, NavigationConfig, RobotConfig
 from rasls.mapping.cells import FREE
 from rasls.mapping.frontiers import frontier_clusters
 from rasls.mapping.grid import GridGeometry
-from rasls.navigation.costmap import inflate
+from rasls.navigation.costmap import fill_unknown_gaps, inflate_for
 from rasls.navigation.distance import geodesic_distance_m
 
 
@@ -100,14 +100,16 @@ class NearestFrontierPlanner:
                     nav_failed: bool = False) -> np.ndarray | None:
         """The next waypoint ``(x, y)`` in metres, or ``None`` when no frontier is reachable."""
         self._update_blacklist(belief, nav_failed)
-        blocked = inflate(belief, self.grid, self.robot.radius_m,
-                          self.navigation.inflation_margin_m,
-                          unknown_is_free=False, extra_obstacles=semantic > 0)
+        blocked = inflate_for(belief, self.grid, self.robot, self.navigation,
+                              extra_obstacles=semantic > 0)
         distance = geodesic_distance_m(~blocked, self.grid, pose[:2],
                                        self.navigation.start_snap_radius_m)
         best_cost, best_goal = np.inf, None
         cfg = self.config
-        for cluster in frontier_clusters(belief, self.grid, min_size_cells=cfg.min_frontier_cells):
+        # Frontiers of the belief as the planner sees it: slivers between beams are not frontiers.
+        planning_belief = fill_unknown_gaps(belief, self.navigation.unknown_gap_cells)
+        for cluster in frontier_clusters(planning_belief, self.grid,
+                                         min_size_cells=cfg.min_frontier_cells):
             rows, cols = cluster.cells_rc[:, 0], cluster.cells_rc[:, 1]
             d = distance[rows, cols]
             reachable = np.isfinite(d)

@@ -8,7 +8,7 @@ from tensordict import TensorDictBase
 
 from rasls.config import NavigationConfig, RobotConfig
 from rasls.mapping.grid import GridGeometry
-from rasls.navigation.costmap import inflate
+from rasls.navigation.costmap import inflate_for
 from rasls.navigation.distance import geodesic_distance_m
 
 
@@ -32,8 +32,8 @@ class RandomWaypointPlanner:
 
     def choose_goal(self, belief: np.ndarray, semantic: np.ndarray,
                     pose: np.ndarray) -> np.ndarray:
-        blocked = inflate(belief, self.grid, self.robot.radius_m,
-                          self.navigation.inflation_margin_m, extra_obstacles=semantic > 0)
+        blocked = inflate_for(belief, self.grid, self.robot, self.navigation,
+                              extra_obstacles=semantic > 0)
         reachable = np.isfinite(geodesic_distance_m(~blocked, self.grid, pose[:2],
                                        self.navigation.start_snap_radius_m)) & ~blocked
         cells = np.argwhere(reachable)

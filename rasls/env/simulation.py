@@ -17,7 +17,7 @@ from rasls.mapping.cells import FREE
 from rasls.mapping.grid import GridGeometry
 from rasls.mapping.semantic import SemanticLayer
 from rasls.mapping.slam import OracleSlam, SlamBackend
-from rasls.navigation.costmap import inflate
+from rasls.navigation.costmap import inflate_for
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
 from rasls.scene.raster import GroundTruthRaster, rasterize_scene
 from rasls.sim.camera import DepthCamera
@@ -154,9 +154,8 @@ class OfficeSimulation:
     def blocked(self) -> np.ndarray:
         """Cells the navigator must avoid: the belief's obstacles and the detected furniture
         footprints, inflated by the robot radius and margin; unknown cells unless configured."""
-        nav = self.config.navigation
-        return inflate(self.belief(), self.grid, self.config.robot.radius_m, nav.inflation_margin_m,
-                       unknown_is_free=nav.unknown_is_free, extra_obstacles=self.semantic.bits > 0)
+        return inflate_for(self.belief(), self.grid, self.config.robot, self.config.navigation,
+                           extra_obstacles=self.semantic.bits > 0)
 
     def coverage(self, belief: np.ndarray | None = None) -> float:
         """Known-free cells over the reachable free cells of the ground truth (both on the map)."""

@@ -3,7 +3,10 @@
 A cell is *blocked* for the robot's centre when the centre of an OCCUPIED cell (or of an extra
 obstacle cell, e.g. a detected furniture footprint) lies within ``robot_radius_m + margin_m`` of its
 centre, or, unless ``unknown_is_free``, when the cell itself is UNKNOWN. Unknown cells are blocked
-but not inflated, so the robot can still drive up to a frontier.
+but not inflated, so the robot can still drive up to a frontier. Thin unknown slivers inside mapped
+free space (the gaps a lidar leaves between diverging beams, or the shadow of a table leg) would
+cut the free space into pieces; ``unknown_gap_cells`` treats unknown cells that a morphological
+closing of the free space covers as free.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import cv2
 import numpy as np
 
 from rasls.config import NavigationConfig, RobotConfig
-from rasls.mapping.cells import OCCUPIED, UNKNOWN
+from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
 from rasls.mapping.grid import GridGeometry
 
 _KERNEL_CACHE_SIZE = 32
@@ -54,6 +57,7 @@ def inflate(
     margin_m: float,
     unknown_is_free: bool = False,
     extra_obstacles: np.ndarray | None = None,
+    unknown_gap_cells: int = 0,
 ) -> np.ndarray:
     """Bool ``H x W``: cells the robot's centre must not enter.
 
@@ -65,6 +69,8 @@ def inflate(
         unknown_is_free: plan through unknown cells (optimistic) instead of blocking them.
         extra_obstacles: bool ``H x W`` of further obstacles (detected furniture footprints),
             inflated like occupied cells.
+        unknown_gap_cells: unknown cells covered by a closing of the FREE cells with a square of
+            side ``2 * unknown_gap_cells + 1`` count as free (0: every unknown cell is blocked).
 
     Example:
         >>> b = np.ones((5, 5), dtype=np.uint8); b[2, 2] = 2
@@ -78,8 +84,31 @@ def inflate(
     radius_cells = (robot_radius_m + margin_m) / grid.resolution_m
     blocked = cv2.dilate(occ.view(np.uint8), disc_kernel(radius_cells)).view(bool)
     if not unknown_is_free:
-        blocked |= np.asarray(belief) == UNKNOWN
+        blocked |= fill_unknown_gaps(belief, unknown_gap_cells) == UNKNOWN
     return blocked
+
+
+def fill_unknown_gaps(belief: np.ndarray, gap_cells: int) -> np.ndarray:
+    """The belief with unknown slivers inside free space set FREE.
+
+    An UNKNOWN cell becomes FREE when a morphological closing of the FREE cells with a square of
+    side ``2 * gap_cells + 1`` covers it; ``gap_cells = 0`` returns the belief unchanged.
+
+    Example:
+        >>> b = np.full((3, 5), FREE, dtype=np.uint8); b[:, 2] = UNKNOWN
+        >>> fill_unknown_gaps(b, 1)[:, 2].tolist()
+        [1, 1, 1]
+    """
+    belief = np.asarray(belief)
+    if gap_cells <= 0:
+        return belief
+    side = 2 * int(gap_cells) + 1
+    free = (belief == FREE).view(np.uint8)
+    closed = cv2.morphologyEx(free, cv2.MORPH_CLOSE, np.ones((side, side), np.uint8),
+                              borderType=cv2.BORDER_CONSTANT, borderValue=0).view(bool)
+    filled = belief.copy()
+    filled[closed & (belief == UNKNOWN)] = FREE
+    return filled
 
 
 def inflate_for(
@@ -91,7 +120,7 @@ def inflate_for(
 ) -> np.ndarray:
     """:func:`inflate` with the radius, margin and unknown policy taken from the configs."""
     return inflate(belief, grid, robot.radius_m, navigation.inflation_margin_m,
-                   navigation.unknown_is_free, extra_obstacles)
+                   navigation.unknown_is_free, extra_obstacles, navigation.unknown_gap_cells)
 
 
 def clearance_m(

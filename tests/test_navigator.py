@@ -1,0 +1,128 @@
+"""The navigator's loop: arrival, replanning around new obstacles, timeout, collision, bad goals."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from conftest import box_room
+
+from rasls.config import LidarConfig, NavigationConfig, RobotConfig, WorldConfig
+from rasls.env.simulation import OfficeSimulation
+from rasls.mapping.grid import GridGeometry
+from rasls.navigation.navigator import NavigationStatus, Navigator
+from rasls.scene.model import SceneObject
+
+ROBOT = RobotConfig()
+NAV = NavigationConfig()
+
+
+class FakeBase:
+    """A point robot on a known 6 x 4 m grid; ``wall_after_s`` drops a wall across the direct path
+    at that time, ``collide_after_s`` reports a collision then."""
+
+    def __init__(self, wall_after_s: float = math.inf, collide_after_s: float = math.inf) -> None:
+        self.grid = GridGeometry(0.0, 0.0, 0.05, 80, 120)
+        self._blocked = np.zeros(self.grid.shape, dtype=bool)
+        self.pose = np.array([0.5, 2.0, 0.0])
+        self.t = 0.0
+        self.wall_after_s = wall_after_s
+        self.collide_after_s = collide_after_s
+
+    @property
+    def time_s(self) -> float:
+        return self.t
+
+    @property
+    def pose_estimate(self) -> np.ndarray:
+        return self.pose.copy()
+
+    @property
+    def true_pose(self) -> np.ndarray:
+        return self.pose.copy()
+
+    def blocked(self) -> np.ndarray:
+        blocked = self._blocked.copy()
+        if self.t >= self.wall_after_s:
+            blocked[20:70, 58:62] = True  # x = 2.9..3.1 m, y = 1.0..3.5 m
+        return blocked
+
+    def tick(self, v: float, w: float) -> bool:
+        dt = ROBOT.control_period_s
+        self.t += dt
+        if self.t >= self.collide_after_s:
+            return True
+        x, y, yaw = self.pose
+        self.pose = np.array([x + v * dt * math.cos(yaw), y + v * dt * math.sin(yaw), yaw + w * dt])
+        return False
+
+
+def test_reaches_a_goal_in_open_space_with_the_expected_time_and_length():
+    base = FakeBase()
+    result = Navigator(ROBOT, NAV).navigate(base, np.array([5.0, 2.0]))
+    assert result.reached
+    assert np.linalg.norm(base.pose[:2] - [5.0, 2.0]) <= NAV.goal_tolerance_m
+    assert result.path_length_m == pytest.approx(4.5, abs=0.2)
+    assert result.duration_s >= 4.3 / ROBOT.max_linear_speed_mps
+    assert result.replans == 0
+    np.testing.assert_allclose(result.trajectory[0, :2], [0.5, 2.0])
+
+
+def test_replans_when_a_new_obstacle_blocks_the_path():
+    base = FakeBase(wall_after_s=3.0)
+    result = Navigator(ROBOT, NAV).navigate(base, np.array([5.0, 2.0]))
+    assert result.reached
+    assert result.replans >= 1
+    # It went around the wall's end at y = 1.0 or y = 3.5, not through it.
+    crossing = result.trajectory[np.argmin(np.abs(result.trajectory[:, 0] - 3.0))]
+    assert crossing[1] < 1.0 or crossing[1] > 3.5
+
+
+def test_timeout_fails_the_navigation():
+    base = FakeBase()
+    nav = dataclasses.replace(NAV, timeout_s=2.0)
+    result = Navigator(ROBOT, nav).navigate(base, np.array([5.0, 2.0]))
+    assert result.status == NavigationStatus.TIMEOUT
+    assert result.duration_s == pytest.approx(2.0, abs=ROBOT.control_period_s + 1e-9)
+
+
+def test_collision_fails_the_navigation():
+    base = FakeBase(collide_after_s=1.0)
+    result = Navigator(ROBOT, NAV).navigate(base, np.array([5.0, 2.0]))
+    assert result.status == NavigationStatus.COLLISION and result.collided
+
+
+@pytest.mark.parametrize(("goal", "status"), [
+    ((7.0, 2.0), NavigationStatus.GOAL_OUTSIDE_MAP),
+    ((3.0, 2.0), NavigationStatus.GOAL_IN_OBSTACLE),
+])
+def test_bad_goals_fail_without_moving(goal, status):
+    base = FakeBase(wall_after_s=0.0)
+    base._blocked[30:50, 40:80] = True  # a 2 x 1 m block around (3, 2), wider than the snap radius
+    result = Navigator(ROBOT, NAV).navigate(base, np.array(goal))
+    assert result.status == status
+    assert result.path_length_m == 0.0 and result.duration_s == 0.0
+
+
+def test_camera_footprints_keep_the_robot_out_from_under_a_table():
+    """A table seen only by its legs is avoided once the camera has seen its footprint."""
+    table = SceneObject("breakfast_table", (2.5, 2.0), (1.2, 1.2, 0.75))
+    scene = box_room(5.0, 4.0, objects=(table,), start=(0.8, 2.0, 0.0))
+    config = WorldConfig(mapping=dataclasses.replace(WorldConfig().mapping, map_size_m=(5.0, 4.0)),
+                         lidar=LidarConfig(max_range_m=6.0))  # the first scan sees the room
+    sim = OfficeSimulation(scene, config, np.random.default_rng(0))
+    try:
+        under = sim.grid.world_to_cell(np.array([2.5, 2.0]))
+        assert sim.semantic.bits[under[0], under[1]] != 0  # the first frame saw the table
+        assert sim.blocked()[under[0], under[1]]
+        # Straight through under the top would be shortest; the lidar alone sees free floor there.
+        goal = np.array([4.1, 2.0])  # behind the table
+        result = Navigator(config.robot, config.navigation).navigate(sim, goal)
+        assert result.reached
+        x, y = result.trajectory[:, 0], result.trajectory[:, 1]
+        reach = 0.6 + ROBOT.radius_m - 0.05
+        assert not ((np.abs(x - 2.5) < reach) & (np.abs(y - 2.0) < reach)).any()
+    finally:
+        sim.close()
