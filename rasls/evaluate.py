@@ -43,6 +43,9 @@ from rasls.scene.model import Scene
 
 Planner = Callable[[TensorDictBase], TensorDictBase]
 
+CSV_DECIMALS = 4
+"""Decimals kept in ``episodes.csv`` (the simulation's float32 figures carry no more)."""
+
 PLANNERS: dict[str, Callable[[RASLSEnv, int], Planner]] = {
     "frontier": lambda env, seed: NearestFrontierPlanner(
         env.grid, robot=env.world_config.robot, navigation=env.world_config.navigation),
@@ -78,7 +81,8 @@ class EpisodeRecord:
 
     def csv_row(self) -> dict[str, object]:
         row = asdict(self)
-        return {k: row[k] for k in self.CSV_FIELDS}
+        return {k: round(row[k], CSV_DECIMALS) if isinstance(row[k], float) else row[k]
+                for k in self.CSV_FIELDS}
 
 
 def run_episode(env: RASLSEnv, planner: Planner, method: str, episode: int,

@@ -16,7 +16,7 @@ from rasls.config import WorldConfig
 from rasls.mapping.cells import FREE
 from rasls.mapping.grid import GridGeometry
 from rasls.mapping.semantic import SemanticLayer
-from rasls.mapping.slam import OracleSlam, SlamBackend
+from rasls.mapping.slam import OracleSlam, SlamBackend, relative_pose
 from rasls.navigation.costmap import inflate_for
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
 from rasls.scene.raster import GroundTruthRaster, rasterize_scene
@@ -42,14 +42,6 @@ def map_grid_for(scene: Scene, config: WorldConfig) -> GridGeometry:
         )
     return GridGeometry.from_bounds(((x0, y0), (x0 + size_x, y0 + size_y)),
                                     config.mapping.resolution_m)
-
-
-def relative_motion(before: np.ndarray, after: np.ndarray) -> np.ndarray:
-    """Odometry ``(dx, dy, dyaw)`` of ``after`` in the robot frame of ``before``."""
-    c, s = math.cos(before[2]), math.sin(before[2])
-    dx, dy = after[0] - before[0], after[1] - before[1]
-    dyaw = math.atan2(math.sin(after[2] - before[2]), math.cos(after[2] - before[2]))
-    return np.array([c * dx + s * dy, -s * dx + c * dy, dyaw])
 
 
 class OfficeSimulation:
@@ -112,7 +104,7 @@ class OfficeSimulation:
         now = self.world.time_s
         if now + 1e-9 >= self._next_scan_s:
             true_pose = self.world.robot_pose
-            odometry = relative_motion(self._last_odometry_pose, true_pose)
+            odometry = relative_pose(self._last_odometry_pose, true_pose)
             self._last_odometry_pose = true_pose
             self.slam.update(odometry, self.lidar.scan(self.rng), true_pose=true_pose)
             self._next_scan_s = now + 1.0 / self.config.lidar.rate_hz

@@ -95,15 +95,16 @@ def fill_unknown_gaps(belief: np.ndarray, gap_cells: int) -> np.ndarray:
     side ``2 * gap_cells + 1`` covers it; ``gap_cells = 0`` returns the belief unchanged.
 
     Example:
-        >>> b = np.full((3, 5), FREE, dtype=np.uint8); b[:, 2] = UNKNOWN
-        >>> fill_unknown_gaps(b, 1)[:, 2].tolist()
-        [1, 1, 1]
+        >>> b = np.full((5, 5), FREE, dtype=np.uint8); b[:, 2] = UNKNOWN
+        >>> fill_unknown_gaps(b, 1)[:, 2].tolist()  # the ends touch the map's edge
+        [0, 1, 1, 1, 0]
     """
     belief = np.asarray(belief)
     if gap_cells <= 0:
         return belief
     side = 2 * int(gap_cells) + 1
     free = (belief == FREE).view(np.uint8)
+    # Outside the map counts as not free, so unknown cells along the map's edge stay unknown.
     closed = cv2.morphologyEx(free, cv2.MORPH_CLOSE, np.ones((side, side), np.uint8),
                               borderType=cv2.BORDER_CONSTANT, borderValue=0).view(bool)
     filled = belief.copy()
