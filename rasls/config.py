@@ -158,6 +158,9 @@ class MappingConfig:
     """A cell with log-odds below this is FREE."""
     occupied_threshold: float = 0.6
     """A cell with log-odds above this is OCCUPIED."""
+    semantic_min_observations: int = 2
+    """Detections of a class that must cover a cell before the semantic layer marks it there
+    (filters one-off footprints from grazing views and false detections)."""
     map_size_m: tuple[float, float] = (16.0, 16.0)
     """Extent (x, y) of the belief map laid from the scene's minimum corner; fixed so that every
     scene of a training set gives observations of one shape. A larger scene is refused."""
@@ -172,6 +175,10 @@ class MappingConfig:
                  "free_threshold", "must lie in [log_odds_min, 0)", self.free_threshold)
         _require(0 < self.occupied_threshold <= self.log_odds_max, "MappingConfig",
                  "occupied_threshold", "must lie in (0, log_odds_max]", self.occupied_threshold)
+        _require(isinstance(self.semantic_min_observations, int)
+                 and 1 <= self.semantic_min_observations <= 255, "MappingConfig",
+                 "semantic_min_observations", "must be an integer in [1, 255]",
+                 self.semantic_min_observations)
         _require(len(self.map_size_m) == 2 and all(v > 0 for v in self.map_size_m),
                  "MappingConfig", "map_size_m", "must be two positive lengths (x, y)",
                  self.map_size_m)

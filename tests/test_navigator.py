@@ -26,6 +26,7 @@ class FakeBase:
     def __init__(self, wall_after_s: float = math.inf, collide_after_s: float = math.inf) -> None:
         self.grid = GridGeometry(0.0, 0.0, 0.05, 80, 120)
         self._blocked = np.zeros(self.grid.shape, dtype=bool)
+        self.detections = np.zeros(self.grid.shape, dtype=bool)  # the camera's footprints
         self.pose = np.array([0.5, 2.0, 0.0])
         self.t = 0.0
         self.wall_after_s = wall_after_s
@@ -43,8 +44,8 @@ class FakeBase:
     def true_pose(self) -> np.ndarray:
         return self.pose.copy()
 
-    def blocked(self) -> np.ndarray:
-        blocked = self._blocked.copy()
+    def blocked(self, use_detections: bool = True) -> np.ndarray:
+        blocked = self._blocked | self.detections if use_detections else self._blocked.copy()
         if self.t >= self.wall_after_s:
             blocked[20:70, 58:62] = True  # x = 2.9..3.1 m, y = 1.0..3.5 m
         return blocked
@@ -78,6 +79,17 @@ def test_replans_when_a_new_obstacle_blocks_the_path():
     # It went around the wall's end at y = 1.0 or y = 3.5, not through it.
     crossing = result.trajectory[np.argmin(np.abs(result.trajectory[:, 0] - 3.0))]
     assert crossing[1] < 1.0 or crossing[1] > 3.5
+
+
+def test_footprints_that_close_the_only_passage_are_cleared_for_that_navigation():
+    base = FakeBase()
+    base.detections[:, 58:62] = True  # a footprint across the whole corridor at x = 3 m
+    result = Navigator(ROBOT, NAV).navigate(base, np.array([5.0, 2.0]))
+    assert result.reached and result.replans == 0
+    base = FakeBase()
+    base._blocked[:, 58:62] = True  # the same wall seen by the lidar stays closed
+    assert Navigator(ROBOT, NAV).navigate(base, np.array([5.0, 2.0])).status == \
+        NavigationStatus.UNREACHABLE
 
 
 def test_timeout_fails_the_navigation():
@@ -115,7 +127,10 @@ def test_camera_footprints_keep_the_robot_out_from_under_a_table():
     sim = OfficeSimulation(scene, config, np.random.default_rng(0))
     try:
         under = sim.grid.world_to_cell(np.array([2.5, 2.0]))
-        assert sim.semantic.bits[under[0], under[1]] != 0  # the first frame saw the table
+        assert sim.semantic.bits[under[0], under[1]] == 0  # one frame is not enough evidence
+        while sim.time_s < 1.0 / config.camera.rate_hz:  # wait for the second frame
+            sim.tick(0.0, 0.0)
+        assert sim.semantic.bits[under[0], under[1]] != 0
         assert sim.blocked()[under[0], under[1]]
         # Straight through under the top would be shortest; the lidar alone sees free floor there.
         goal = np.array([4.1, 2.0])  # behind the table

@@ -23,7 +23,7 @@ from tensordict import TensorDictBase
 
 from rasls.config import ConfigError, NavigationConfig, RobotConfig
 from rasls.mapping.cells import FREE
-from rasls.mapping.frontiers import frontier_clusters
+from rasls.mapping.frontiers import FrontierCluster, frontier_clusters
 from rasls.mapping.grid import GridGeometry
 from rasls.navigation.costmap import fill_unknown_gaps, inflate_for
 from rasls.navigation.distance import geodesic_distance_m
@@ -98,18 +98,32 @@ class NearestFrontierPlanner:
 
     def choose_goal(self, belief: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
                     nav_failed: bool = False) -> np.ndarray | None:
-        """The next waypoint ``(x, y)`` in metres, or ``None`` when no frontier is reachable."""
+        """The next waypoint ``(x, y)`` in metres, or ``None`` when no frontier is reachable.
+
+        Reachability is judged on the navigator's costmap with the detected furniture footprints
+        and, when that leaves no frontier, without them (the navigator's recovery).
+        """
         self._update_blacklist(belief, nav_failed)
+        # Frontiers of the belief as the planner sees it: slivers between beams are not frontiers.
+        planning_belief = fill_unknown_gaps(belief, self.navigation.unknown_gap_cells)
+        clusters = frontier_clusters(planning_belief, self.grid,
+                                     min_size_cells=self.config.min_frontier_cells)
+        goal = self._best_frontier(clusters, belief, semantic > 0, pose)
+        if goal is None and semantic.any():
+            goal = self._best_frontier(clusters, belief, None, pose)
+        self._last_goal = goal
+        return goal
+
+    def _best_frontier(self, clusters: list[FrontierCluster], belief: np.ndarray,
+                       footprints: np.ndarray | None, pose: np.ndarray) -> np.ndarray | None:
+        """The cheapest allowed frontier cell reachable on the costmap with ``footprints``."""
         blocked = inflate_for(belief, self.grid, self.robot, self.navigation,
-                              extra_obstacles=semantic > 0)
+                              extra_obstacles=footprints)
         distance = geodesic_distance_m(~blocked, self.grid, pose[:2],
                                        self.navigation.start_snap_radius_m)
         best_cost, best_goal = np.inf, None
         cfg = self.config
-        # Frontiers of the belief as the planner sees it: slivers between beams are not frontiers.
-        planning_belief = fill_unknown_gaps(belief, self.navigation.unknown_gap_cells)
-        for cluster in frontier_clusters(planning_belief, self.grid,
-                                         min_size_cells=cfg.min_frontier_cells):
+        for cluster in clusters:
             rows, cols = cluster.cells_rc[:, 0], cluster.cells_rc[:, 1]
             d = distance[rows, cols]
             reachable = np.isfinite(d)
@@ -125,7 +139,6 @@ class NearestFrontierPlanner:
             cost = cfg.distance_weight * float(d_allowed[nearest]) - cfg.size_weight * size_m
             if cost < best_cost:
                 best_cost, best_goal = cost, cells_xy[allowed][nearest]
-        self._last_goal = best_goal
         return best_goal
 
     def __call__(self, tensordict: TensorDictBase) -> TensorDictBase:

@@ -66,7 +66,8 @@ class OfficeSimulation:
         self.camera = DepthCamera(self.world, config.camera)
         self.detector = detector or SegmentationDetector(self.world.body_labels, config.detector)
         self.slam = slam or OracleSlam(self.grid, config.mapping)
-        self.semantic = SemanticLayer(self.grid, num_classes=len(SEMANTIC_CLASSES))
+        self.semantic = SemanticLayer(self.grid, num_classes=len(SEMANTIC_CLASSES),
+                                      min_observations=config.mapping.semantic_min_observations)
         self.ground_truth = rasterize_scene(
             scene, resolution_m=config.mapping.resolution_m,
             lidar_height_m=config.lidar.mount_height_m, robot_radius_m=config.robot.radius_m,
@@ -143,11 +144,13 @@ class OfficeSimulation:
         """The trinary belief map (``uint8`` H x W of UNKNOWN / FREE / OCCUPIED)."""
         return self.slam.belief()
 
-    def blocked(self) -> np.ndarray:
-        """Cells the navigator must avoid: the belief's obstacles and the detected furniture
-        footprints, inflated by the robot radius and margin; unknown cells unless configured."""
+    def blocked(self, use_detections: bool = True) -> np.ndarray:
+        """Cells the navigator must avoid: the belief's obstacles and (with ``use_detections``)
+        the detected furniture footprints, inflated by the robot radius and margin; unknown cells
+        unless configured otherwise."""
+        footprints = self.semantic.bits > 0 if use_detections else None
         return inflate_for(self.belief(), self.grid, self.config.robot, self.config.navigation,
-                           extra_obstacles=self.semantic.bits > 0)
+                           extra_obstacles=footprints)
 
     def coverage(self, belief: np.ndarray | None = None) -> float:
         """Known-free cells over the reachable free cells of the ground truth (both on the map)."""

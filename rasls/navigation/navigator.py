@@ -11,7 +11,7 @@ import numpy as np
 from rasls.config import NavigationConfig, RobotConfig
 from rasls.mapping.grid import GridGeometry
 from rasls.navigation.follower import PathFollower
-from rasls.navigation.planner import PlanResult, plan_path
+from rasls.navigation.planner import REASON_UNREACHABLE, PlanResult, plan_path
 
 
 class NavigationStatus(enum.IntEnum):
@@ -44,7 +44,7 @@ class MobileBase(Protocol):
     @property
     def true_pose(self) -> np.ndarray: ...
 
-    def blocked(self) -> np.ndarray: ...
+    def blocked(self, use_detections: bool = True) -> np.ndarray: ...
 
     def tick(self, linear_mps: float, angular_radps: float) -> bool: ...
 
@@ -100,9 +100,11 @@ def _path_blocked(path_xy: np.ndarray, blocked: np.ndarray, grid: GridGeometry,
 class Navigator:
     """Plans on the base's inflated belief and follows the plan until arrival or failure.
 
-    The plan is recomputed every ``replan_period_s`` of simulated time and whenever newly mapped
-    obstacles block the rest of the path; a navigation fails on a collision, when no plan exists
-    (unreachable goal, goal in an obstacle or outside the map), or after ``timeout_s``.
+    The rest of the path is checked against the map every ``replan_period_s`` of simulated time
+    and replanned when newly mapped obstacles block it; a navigation fails on a collision, when no
+    plan exists (unreachable goal, goal in an obstacle or outside the map), or after ``timeout_s``.
+    When the goal is unreachable only because of detected furniture footprints, the first plan
+    falls back to the lidar's obstacles alone.
     """
 
     def __init__(self, robot: RobotConfig, config: NavigationConfig) -> None:
@@ -130,7 +132,14 @@ class Navigator:
             return NavigationResult(status, trajectory, float(steps.sum()),
                                     base.time_s - start_time, plan_xy, replans)
 
+        use_detections = True
         plan = self._plan(base.blocked(), base, goal_xy)
+        if not plan.ok and plan.reason == REASON_UNREACHABLE:
+            # Recovery, as a costmap clearing would: the camera's footprints may close a passage
+            # the lidar sees open (a footprint estimated too large, or the robot between a table's
+            # legs); this navigation then plans on the lidar's obstacles alone.
+            use_detections = False
+            plan = self._plan(base.blocked(use_detections=False), base, goal_xy)
         if not plan.ok:
             return finish(NavigationStatus.from_plan_reason(plan.reason), np.zeros((0, 2)), 0)
         self.follower.set_path(plan.path_xy)
@@ -145,7 +154,7 @@ class Navigator:
                 return finish(NavigationStatus.COLLISION, plan.path_xy, replans)
             due = base.time_s - last_plan_s >= cfg.replan_period_s
             if due:
-                blocked = base.blocked()
+                blocked = base.blocked(use_detections)
                 if _path_blocked(self.follower.remaining_path(), blocked, base.grid,
                                  skip_m=self.robot.radius_m):
                     plan = self._plan(blocked, base, goal_xy)
