@@ -85,6 +85,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parse_key_values(list(sys.argv[1:] if argv is None else argv), DEFAULTS)
         scene = resolve_scenes(args["scene"])[0]
+        for key in ("steps", "repeats"):
+            if args[key] < 1:
+                raise UsageError(f"{key}={args[key]}: must be at least 1")
     except (UsageError, ValueError) as err:
         print(f"rasls.bench: {err}", file=sys.stderr)
         return 2

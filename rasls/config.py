@@ -23,24 +23,30 @@ def _require(cond: bool, owner: str, name: str, rule: str, value: Any) -> None:
         raise ConfigError(f"{owner}.{name} = {value!r}: {rule}")
 
 
+def _is_number(value: Any) -> bool:
+    """A finite int or float (a bool is not a number here)."""
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
 def _positive(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        _require(isinstance(value, (int, float)) and value > 0, type(obj).__name__, name,
-                 "must be a positive number", value)
+        _require(_is_number(value) and value > 0, type(obj).__name__, name,
+                 "must be a finite positive number", value)
 
 
 def _non_negative(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        _require(isinstance(value, (int, float)) and value >= 0, type(obj).__name__, name,
-                 "must be a non-negative number", value)
+        _require(_is_number(value) and value >= 0, type(obj).__name__, name,
+                 "must be a finite non-negative number", value)
 
 
 def _unit_interval(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        _require(isinstance(value, (int, float)) and 0 <= value <= 1, type(obj).__name__, name,
+        _require(_is_number(value) and 0 <= value <= 1, type(obj).__name__, name,
                  "must lie in [0, 1]", value)
 
 
@@ -131,18 +137,38 @@ class DetectorConfig:
     false_detection_rate: float = 0.0
     """Expected number of false detections per frame (Poisson)."""
     box_jitter_px: float = 0.0
-    """Standard deviation of the image-box corner noise, in pixels."""
+    """Standard deviation of the noise on each image-box corner, in pixels (the box only; the
+    footprint comes from the pixels' depth)."""
     depth_jitter_m: float = 0.0
-    """Standard deviation of the depth noise, in metres."""
+    """Standard deviation of one depth offset per detection, in metres: it shifts the whole
+    footprint along the viewing rays, as a biased range estimate would."""
     confidence: float = 0.9
     """Confidence reported for a true detection."""
+    false_detection_min_confidence: float = 0.3
+    """False detections get a confidence drawn uniformly between this and ``confidence``."""
+    footprint_points: int = 256
+    """At most this many of an object's pixels (evenly strided) are back-projected for its
+    footprint."""
+    class_depth_prior_m: tuple[float, ...] = (0.7, 0.5, 0.9, 0.45, 0.85, 0.55)
+    """Typical footprint depth of each semantic class (desk, office chair, breakfast table,
+    breakfast chair, sofa, coffee table), in metres: a footprint seen only from its near side is
+    extended away from the camera to this depth."""
 
     def __post_init__(self) -> None:
-        _require(isinstance(self.min_pixels, int) and self.min_pixels >= 1, "DetectorConfig",
-                 "min_pixels", "must be an integer >= 1", self.min_pixels)
+        for name in ("min_pixels", "footprint_points"):
+            value = getattr(self, name)
+            _require(isinstance(value, int) and value >= 1, "DetectorConfig", name,
+                     "must be an integer >= 1", value)
         _positive(self, "max_depth_m")
-        _unit_interval(self, "miss_rate", "confidence")
+        _unit_interval(self, "miss_rate", "confidence", "false_detection_min_confidence")
         _non_negative(self, "false_detection_rate", "box_jitter_px", "depth_jitter_m")
+        _require(self.false_detection_min_confidence <= self.confidence, "DetectorConfig",
+                 "false_detection_min_confidence", "must not exceed confidence",
+                 self.false_detection_min_confidence)
+        _require(len(self.class_depth_prior_m) >= 1
+                 and all(_is_number(v) and v > 0 for v in self.class_depth_prior_m),
+                 "DetectorConfig", "class_depth_prior_m",
+                 "must be positive lengths, one per semantic class", self.class_depth_prior_m)
 
 
 @dataclass(frozen=True)
@@ -215,6 +241,11 @@ class NavigationConfig:
     """A* cost added to a cell next to the blocked zone, fading to 0 at ``clearance_falloff_m``
     (0 disables it), so that paths keep off walls when there is room."""
     clearance_falloff_m: float = 0.3
+    shortcut_slack_cells: float = 1.0
+    """A line-of-sight shortcut of the A* path may pass this many cells closer to the blocked zone
+    than the cells it replaces."""
+    shortcut_keeps_clearance: bool = True
+    """Whether shortcuts must keep the clearance of the cells they replace (less the slack)."""
     slowdown_distance_m: float = 0.5
     """Within this distance of the goal the follower's speed scales down linearly (0: never)."""
     turn_gain_per_s: float = 2.0
@@ -227,7 +258,8 @@ class NavigationConfig:
 
     def __post_init__(self) -> None:
         _non_negative(self, "inflation_margin_m", "goal_snap_radius_m", "start_snap_radius_m",
-                      "clearance_weight", "slowdown_distance_m", "max_corner_cut_m")
+                      "clearance_weight", "slowdown_distance_m", "max_corner_cut_m",
+                      "shortcut_slack_cells")
         _positive(self, "goal_tolerance_m", "lookahead_m", "heading_tolerance_rad",
                   "replan_period_s", "timeout_s", "clearance_falloff_m", "turn_gain_per_s")
         _require(0 < self.turn_resume_fraction <= 1, "NavigationConfig", "turn_resume_fraction",
@@ -283,8 +315,10 @@ def from_mapping(cls: type[T], values: Mapping[str, Any] | None, where: str = ""
         >>> from_mapping(WorldConfig, {"lidar": {"max_range_m": 5.0}}).lidar.max_range_m
         5.0
     """
-    values = dict(values or {})
     where = where or cls.__name__
+    if values is not None and not isinstance(values, Mapping):
+        raise ConfigError(f"{where} = {values!r}: must be a mapping of {cls.__name__} fields")
+    values = dict(values or {})
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(values) - set(fields))
     if unknown:
@@ -294,10 +328,13 @@ def from_mapping(cls: type[T], values: Mapping[str, Any] | None, where: str = ""
         ftype = fields[name].type
         type_name = ftype if isinstance(ftype, str) else getattr(ftype, "__name__", "")
         sub = _CONFIG_CLASSES.get(type_name)
-        if sub is not None and isinstance(value, Mapping):
+        if sub is None or isinstance(value, sub):
+            kwargs[name] = value
+        elif isinstance(value, Mapping):
             kwargs[name] = from_mapping(sub, value, f"{where}.{name}")
         else:
-            kwargs[name] = value
+            raise ConfigError(f"{where}.{name} = {value!r}: must be a mapping of "
+                              f"{sub.__name__} fields")
     try:
         return cls(**kwargs)
     except TypeError as err:

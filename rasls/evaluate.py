@@ -21,7 +21,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -36,9 +36,10 @@ from rasls.cli import UsageError, parse_key_values
 from rasls.config import WorldConfig
 from rasls.env.gym import resolve_scenes
 from rasls.env.render import render_episode
+from rasls.env.simulation import map_grid_for
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.navigation.navigator import NavigationStatus
-from rasls.scene.loader import SceneError
+from rasls.scene.loader import SceneError, check_scene
 from rasls.scene.model import Scene
 
 Planner = Callable[[TensorDictBase], TensorDictBase]
@@ -112,7 +113,7 @@ def run_episode(env: RASLSEnv, planner: Planner, method: str, episode: int,
         collisions += int(nxt["nav_status"].item() == NavigationStatus.COLLISION)
         coverage.append(float(nxt["coverage"]))
         if coverage[-1] >= success_coverage and math.isnan(success_time):
-            success_time = float(nxt["episode_time_s"])
+            success_time = sim.time_s
         if bool(nxt["done"].item()):
             crashed = bool(nxt["terminated"].item()) and coverage[-1] < success_coverage
             break
@@ -164,7 +165,7 @@ def table_markdown(summary: dict[str, dict]) -> str:
     lines = [
         "| Method | Time min (s) | Time max (s) | Time avg (s) | Time std (s) | Path min (m) "
         "| Path max (m) | Path avg (m) | Path std (m) | Success (%) |",
-        "|---|" + "---:|" * 10,
+        "|---|" + "---:|" * 9,
     ]
     for method, s in summary.items():
         t, p = s["exploration_time_s"], s["path_length_m"]
@@ -199,7 +200,8 @@ def plot_coverage(summary: dict[str, dict], out_png: Path) -> Path:
 
 
 DEFAULTS = {"scenes": "val", "methods": ["frontier"], "episodes": 1, "seed": 0,
-            "out": "runs/evaluate", "max_steps": 0, "checkpoint": ""}
+            "out": "runs/evaluate", "max_steps": 0}
+"""Command-line keys; ``max_steps=0`` keeps the configured decision-step budget."""
 
 
 def evaluate(scenes: list[Scene], methods: list[str], episodes: int, seed: int, out: Path,
@@ -246,20 +248,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parse_key_values(argv, DEFAULTS)
         unknown = [m for m in args["methods"] if m not in PLANNERS]
-        if unknown:
-            raise UsageError(f"unknown method(s) {unknown}; known: {sorted(PLANNERS)}")
-        if args["episodes"] < 1:
-            raise UsageError(f"episodes={args['episodes']}: must be at least 1")
+        if unknown or not args["methods"]:
+            raise UsageError(f"unknown or no method(s) {unknown}; known: {sorted(PLANNERS)}")
+        for key in ("episodes", "seed", "max_steps"):
+            if args[key] < (1 if key == "episodes" else 0):
+                raise UsageError(f"{key}={args[key]}: must be at least "
+                                 f"{1 if key == 'episodes' else 0}")
+        config = WorldConfig()
+        if args["max_steps"] > 0:
+            config = replace(config, episode=replace(config.episode,
+                                                     max_decision_steps=args["max_steps"]))
         scenes = resolve_scenes(args["scenes"])
+        for scene in scenes:  # refuse a scene that cannot run before any episode is written
+            map_grid_for(scene, config)
+            check_scene(scene, str(scene.source or scene.name), robot=config.robot)
     except (UsageError, SceneError, ValueError) as err:
         print(f"rasls.evaluate: {err}", file=sys.stderr)
         return 2
-    config = WorldConfig()
-    if args["max_steps"] > 0:
-        from dataclasses import replace
-
-        config = replace(config, episode=replace(config.episode,
-                                                 max_decision_steps=args["max_steps"]))
     torch.set_num_threads(1)
     out = Path(args["out"])
     summary = evaluate(scenes, args["methods"], args["episodes"], args["seed"], out, config)

@@ -86,9 +86,15 @@ def test_bad_waypoints_fail_the_step_without_crashing(room_env):
 
 def test_waypoint_inside_furniture_snaps_to_free_space(room_env):
     room_env.reset(seed=0)
-    step(room_env, [2.5, 2.5])  # look at the desk first so its footprint is known
-    nxt = step(room_env, [1.5, 4.3])
+    step(room_env, [2.5, 2.5])  # look at the desk (x 3.3..4.7, y 3.15..3.85) on the way
+    row, col = room_env.grid.world_to_cell(np.array([4.0, 3.2]))
+    assert room_env.sim.semantic.bits[row, col]  # the goal lies in the detected footprint
+    nxt = step(room_env, [4.0, 3.2])  # inside the footprint, about 0.4 m from its inflated edge
     assert NavigationStatus(int(nxt["nav_status"])) == NavigationStatus.REACHED
+    x, y = nxt["pose"][:2].tolist()
+    assert y < 3.15 - 0.22 + 0.05  # stopped in front of the desk, not under it
+    nav = room_env.world_config.navigation
+    assert np.hypot(x - 4.0, y - 3.2) <= nav.goal_snap_radius_m + nav.goal_tolerance_m
 
 
 def test_step_budget_truncates(room_env):
@@ -116,23 +122,49 @@ def test_same_seed_same_trajectory():
     assert not torch.equal(a["next", "belief"], c["next", "belief"])  # other lidar noise
 
 
-def test_scenes_rotate_every_few_episodes():
+def test_scenes_rotate_every_few_episodes_and_reseeding_restarts_the_rotation():
     scenes = load_embedded("val")[:2]
     env = RASLSEnv(scenes, WorldConfig(episode=EpisodeConfig(episodes_per_scene=2)))
     env.set_seed(0)
     names = []
     for _ in range(5):
         env.reset()
+        assert env.sim.scene is env.scene
         names.append(env.scene.name)
-    env.close()
     first, second = scenes[0].name, scenes[1].name
     assert names == [first, first, second, second, first]
+    env.reset()
+    env.reset()  # now on the second scene
+    assert env.sim.scene.name == second
+    td = env.reset(seed=0)
+    assert env.sim.scene.name == first and env.scene.name == first
+    assert int(td["decision_step"]) == 0
+    env.close()
+
+
+def test_scenes_must_share_their_minimum_corner():
+    a = box_room(4.0, 3.0)
+    b = dataclasses.replace(box_room(4.0, 3.0), bounds=((1.0, 0.0), (5.0, 3.0)))
+    with pytest.raises(ValueError, match="minimum corner"):
+        RASLSEnv([a, b], small_config())
+
+
+def test_decision_step_counts_decisions(room_env):
+    assert int(room_env.reset(seed=0)["decision_step"]) == 0
+    assert int(step(room_env, [2.0, 1.0])["decision_step"]) == 1
+    assert int(step(room_env, [2.5, 1.0])["decision_step"]) == 2
 
 
 def test_scene_larger_than_the_map_is_refused():
     big = box_room(20.0, 5.0)
     with pytest.raises(ValueError, match="larger than the map"):
         RASLSEnv(big)
+
+
+def test_action_of_the_wrong_shape_is_refused_by_name(room_env):
+    room_env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"'action' must be .* shape \(2,\)"):
+        room_env._step(TensorDict({"action": torch.zeros(3)}, []))
 
 
 def test_config_values_out_of_range_are_refused_by_name():
@@ -142,6 +174,12 @@ def test_config_values_out_of_range_are_refused_by_name():
         from_mapping(WorldConfig, {"lidar": {"beams": 10}})
     with pytest.raises(ConfigError, match="success_coverage"):
         EpisodeConfig(success_coverage=1.5)
+    with pytest.raises(ConfigError, match=r"WorldConfig.lidar = 5: must be a mapping"):
+        from_mapping(WorldConfig, {"lidar": 5})
+    with pytest.raises(ConfigError, match=r"timeout_s = inf: must be a finite positive"):
+        from_mapping(WorldConfig, {"navigation": {"timeout_s": float("inf")}})
+    with pytest.raises(ConfigError, match="control_period_s = True"):
+        from_mapping(WorldConfig, {"robot": {"control_period_s": True}})
 
 
 def test_gymnasium_registration_passes_the_checker():

@@ -141,3 +141,14 @@ def test_camera_footprints_keep_the_robot_out_from_under_a_table():
         assert not ((np.abs(x - 2.5) < reach) & (np.abs(y - 2.0) < reach)).any()
     finally:
         sim.close()
+
+
+def test_footprints_are_drawn_in_the_slam_frame():
+    from rasls.env.simulation import _frame_change
+
+    true_pose, estimate = np.array([1.0, 0.0, 0.0]), np.array([1.0, 1.0, math.pi / 2])
+    # A point 1 m ahead of the true robot lies 1 m ahead of the estimated robot on the map.
+    np.testing.assert_allclose(_frame_change(true_pose, estimate)(np.array([[2.0, 0.0]])),
+                               [[1.0, 2.0]], atol=1e-12)
+    same = np.array([[3.0, 4.0]])
+    assert _frame_change(true_pose, true_pose.copy())(same) is same

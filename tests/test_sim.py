@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import box_room
 
-from rasls.config import DetectorConfig, LidarConfig
+from rasls.config import CameraConfig, DetectorConfig, LidarConfig
 from rasls.scene.model import SceneObject
 from rasls.scene.shapes import object_footprint
 from rasls.sim.camera import DepthCamera
@@ -137,3 +137,23 @@ def test_wall_is_not_detected_and_out_of_range_objects_are_ignored(sofa_room):
         world.set_robot_pose(np.array([1.0, 2.0, 0.0]))
         far_limit = SegmentationDetector(world.body_labels, DetectorConfig(max_depth_m=1.0))
         assert far_limit.detect(DepthCamera(world).capture(), np.random.default_rng(0)) == []
+
+
+def test_noise_never_turns_a_return_near_the_range_limit_into_a_no_return(empty_room):
+    # Facing the east wall from 3.49 m: every noisy reading of it must stay a return.
+    with OfficeWorld(empty_room) as world:
+        world.set_robot_pose(np.array([4.0 - HALF_WALL_M - 3.49, 1.5, 0.0]))
+        lidar = Lidar(world, LidarConfig(range_noise_std_m=0.05, max_range_m=3.5))
+        ahead = np.array([lidar.scan(np.random.default_rng(s)).ranges_m[0] for s in range(50)])
+    assert np.all(np.isfinite(ahead)) and np.all(ahead < 3.5)
+
+
+def test_the_robot_in_view_of_a_wide_camera_is_not_detected(sofa_room):
+    with OfficeWorld(sofa_room) as world:
+        world.set_robot_pose(np.array([1.0, 2.0, math.pi]))
+        camera = DepthCamera(world, CameraConfig(horizontal_fov_deg=150.0, mount_height_m=0.25))
+        frame = camera.capture()
+        unlabelled = ~np.isin(frame.body_ids, [-1, *world.body_labels])
+        found = SegmentationDetector(world.body_labels).detect(frame, np.random.default_rng(0))
+    assert unlabelled.any()  # the robot's own body fills part of the image
+    assert found == []

@@ -55,8 +55,8 @@ class NearestFrontierPlanner:
     """Chooses waypoints for :class:`rasls.env.RASLSEnv` by nearest-frontier exploration.
 
     Call it on an observation to get the same tensordict with ``action`` written; call
-    :meth:`reset` at the start of each episode (it resets itself when it sees an observation at
-    episode time zero). With no reachable frontier left it sends the robot
+    :meth:`reset` at the start of each episode (it resets itself when it sees decision step 0).
+    With no reachable frontier left it sends the robot
     to where it stands.
 
     Example:
@@ -142,7 +142,7 @@ class NearestFrontierPlanner:
         return best_goal
 
     def __call__(self, tensordict: TensorDictBase) -> TensorDictBase:
-        if float(tensordict["episode_time_s"]) == 0.0 and self._last_goal is not None:
+        if int(tensordict["decision_step"]) == 0:
             self.reset()  # a new episode began
         belief = tensordict["belief"].cpu().numpy()
         semantic = tensordict["semantic"].cpu().numpy()

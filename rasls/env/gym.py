@@ -54,8 +54,8 @@ class OfficeGymEnv(gym.Env):
     ## Observation space
     ``Dict`` with the keys of :class:`RASLSEnv`: ``belief`` and ``semantic`` (``uint8`` H x W),
     ``pose`` (3,), ``travel_m``, ``elapsed_s``, ``episode_travel_m``, ``episode_time_s``,
-    ``coverage`` (1,) float32; ``collision``, ``nav_failed`` (0/1) and ``nav_status`` as
-    ``Discrete``.
+    ``coverage`` (1,) float32; ``collision``, ``nav_failed`` (0/1), ``nav_status`` and
+    ``decision_step`` as ``Discrete``.
 
     ## Rewards
     The newly known free area of the step in square metres.
@@ -75,12 +75,13 @@ class OfficeGymEnv(gym.Env):
         world = config if isinstance(config, WorldConfig) else from_mapping(WorldConfig, config)
         self.env = RASLSEnv(resolve_scenes(scenes), world)
         obs_spec = self.env.observation_spec
-        self._flags = ("collision", "nav_failed", "nav_status")
+        self._flags = ("collision", "nav_failed", "nav_status", "decision_step")
         keys = [k for k in obs_spec.keys() if k not in self._flags]  # noqa: SIM118 (a spec)
         boxes = {k: _box(obs_spec[k]) for k in keys}
         self.observation_space = spaces.Dict(
             {**boxes, "collision": spaces.Discrete(2), "nav_failed": spaces.Discrete(2),
-             "nav_status": spaces.Discrete(int(obs_spec["nav_status"].space.n))}
+             "nav_status": spaces.Discrete(int(obs_spec["nav_status"].space.n)),
+             "decision_step": spaces.Discrete(self.env.world_config.episode.max_decision_steps + 1)}
         )
         self.action_space = _box(self.env.action_spec)
 

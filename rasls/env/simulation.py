@@ -9,6 +9,7 @@ length, simulated time, coverage).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -42,6 +43,24 @@ def map_grid_for(scene: Scene, config: WorldConfig) -> GridGeometry:
         )
     return GridGeometry.from_bounds(((x0, y0), (x0 + size_x, y0 + size_y)),
                                     config.mapping.resolution_m)
+
+
+def _frame_change(true_pose: np.ndarray,
+                  estimated_pose: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """A function taking world points ``[n, 2]`` seen from ``true_pose`` to the map frame in
+    which the robot stands at ``estimated_pose`` (the identity when the two agree)."""
+    if np.array_equal(true_pose, estimated_pose):
+        return lambda points_xy: points_xy
+    c_t, s_t = math.cos(true_pose[2]), math.sin(true_pose[2])
+    c_e, s_e = math.cos(estimated_pose[2]), math.sin(estimated_pose[2])
+    to_robot = np.array([[c_t, s_t], [-s_t, c_t]])
+    to_map = np.array([[c_e, -s_e], [s_e, c_e]])
+
+    def transform(points_xy: np.ndarray) -> np.ndarray:
+        robot_frame = (points_xy - true_pose[:2]) @ to_robot.T
+        return robot_frame @ to_map.T + estimated_pose[:2]
+
+    return transform
 
 
 class OfficeSimulation:
@@ -86,7 +105,12 @@ class OfficeSimulation:
 
     # ------------------------------------------------------------------ episode
     def reset(self) -> None:
-        """Back to the start pose with empty maps, then one scan and one camera frame."""
+        """Back to the start pose with empty maps, then one scan and one camera frame.
+
+        The lidar's and the detector's noise draw from their own streams, spawned from ``rng``,
+        so that changing one sensor's settings leaves the other's noise unchanged.
+        """
+        self._lidar_rng, self._detector_rng = self.rng.spawn(2)
         start = self.scene.robot_start
         self.world.set_robot_pose(np.array([start.x, start.y, start.yaw]))
         self.world.time_s = 0.0
@@ -107,12 +131,14 @@ class OfficeSimulation:
             true_pose = self.world.robot_pose
             odometry = relative_pose(self._last_odometry_pose, true_pose)
             self._last_odometry_pose = true_pose
-            self.slam.update(odometry, self.lidar.scan(self.rng), true_pose=true_pose)
+            self.slam.update(odometry, self.lidar.scan(self._lidar_rng), true_pose=true_pose)
             self._next_scan_s = now + 1.0 / self.config.lidar.rate_hz
         if now + 1e-9 >= self._next_frame_s:
-            found = self.detector.detect(self.camera.capture(), self.rng)
+            found = self.detector.detect(self.camera.capture(), self._detector_rng)
+            # The camera sees from the true pose; the map is drawn in the SLAM estimate's frame.
+            to_map = _frame_change(self.world.robot_pose, self.slam.pose)
             for detection in found:
-                self.semantic.add_footprint(detection.class_index, detection.footprint_xy)
+                self.semantic.add_footprint(detection.class_index, to_map(detection.footprint_xy))
             self.last_detections = found
             self._next_frame_s = now + 1.0 / self.config.camera.rate_hz
 

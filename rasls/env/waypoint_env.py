@@ -14,6 +14,7 @@ from rasls.config import WorldConfig
 from rasls.env.simulation import OfficeSimulation, map_grid_for
 from rasls.mapping.cells import FREE, OCCUPIED
 from rasls.navigation.navigator import NavigationResult, NavigationStatus, Navigator
+from rasls.scene.loader import check_scene
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
 from rasls.sim.detector import Detector
 
@@ -41,12 +42,13 @@ class RASLSEnv(EnvBase):
     - ``episode_travel_m``, ``episode_time_s``: ``float32 [1]`` the same since the episode began.
     - ``collision``, ``nav_failed``: ``bool [1]`` this step's navigation collided / did not reach.
     - ``nav_status``: ``int64 [1]`` a :class:`NavigationStatus` code.
+    - ``decision_step``: ``int64 [1]`` decisions taken so far in the episode (0 after a reset).
     - ``coverage``: ``float32 [1]`` known-free share of the reachable free area (ground truth).
 
     ## Rewards
-    ``reward``: ``float32 [1]``, the newly known free area of this step in square metres (the raw,
-    unfiltered map gain). The paper's reward terms are transforms (``rasls.transforms``) that write
-    their own keys.
+    ``reward``: ``float32 [1]``, the net change of the known free area during this step in square
+    metres (the raw, unfiltered map gain; negative when cells turn from free to occupied). The
+    paper's reward terms are transforms (``rasls.transforms``) that write their own keys.
 
     ## Episode end
     - ``terminated`` on success (coverage ≥ ``episode.success_coverage``) or on a crash
@@ -74,6 +76,13 @@ class RASLSEnv(EnvBase):
         if not self.scenes:
             raise ValueError("RASLSEnv needs at least one scene")
         self.world_config = config or WorldConfig()
+        corners = {s.bounds[0] for s in self.scenes}
+        if len(corners) > 1:
+            raise ValueError(
+                "RASLSEnv: all scenes must share their minimum corner, which anchors the map, "
+                f"the pose and the waypoints; got {sorted(corners)}")
+        for scene in self.scenes:  # the configured robot may be larger than the scene assumed
+            check_scene(scene, str(scene.source or scene.name), robot=self.world_config.robot)
         grids = [map_grid_for(s, self.world_config) for s in self.scenes]
         self.map_shape = grids[0].shape
         self._detector = detector
@@ -103,6 +112,8 @@ class RASLSEnv(EnvBase):
             collision=Categorical(2, shape=(1,), dtype=torch.bool),
             nav_failed=Categorical(2, shape=(1,), dtype=torch.bool),
             nav_status=Categorical(len(NavigationStatus), shape=(1,), dtype=torch.int64),
+            decision_step=Bounded(0, self.world_config.episode.max_decision_steps, shape=(1,),
+                                  dtype=torch.int64),
         )
         self.action_spec = Bounded(
             low=torch.tensor([x0, y0], dtype=torch.float32),
@@ -135,7 +146,7 @@ class RASLSEnv(EnvBase):
     def _simulation_for_episode(self) -> OfficeSimulation:
         per_scene = self.world_config.episode.episodes_per_scene
         index = (self._episode // per_scene) % len(self.scenes)
-        if self.sim is None or index != self._scene_index:
+        if self.sim is None or self.sim.scene is not self.scenes[index]:
             if self.sim is not None:
                 self.sim.close()
             self._scene_index = index
@@ -162,9 +173,13 @@ class RASLSEnv(EnvBase):
             "collision": torch.tensor([status == NavigationStatus.COLLISION]),
             "nav_failed": torch.tensor([status != NavigationStatus.REACHED]),
             "nav_status": torch.tensor([int(status)], dtype=torch.int64),
+            "decision_step": torch.tensor([self._steps], dtype=torch.int64),
         }
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        seed = kwargs.pop("seed", None)
+        if seed is not None:  # ``env.reset(seed=...)`` reseeds, as Gymnasium's reset does
+            self.set_seed(seed)
         sim = self._simulation_for_episode()
         self._episode += 1
         self._steps = 0
@@ -178,10 +193,12 @@ class RASLSEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         sim = self.sim
-        assert sim is not None, "reset() must be called before step()"
+        if sim is None:
+            raise RuntimeError("RASLSEnv: reset() must be called before step()")
         goal = tensordict["action"].detach().cpu().numpy().astype(np.float64)
-        if not np.all(np.isfinite(goal)):
-            raise ValueError(f"RASLSEnv: the waypoint must be finite metres, got {goal.tolist()}")
+        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
+            raise ValueError("RASLSEnv: 'action' must be a finite waypoint (x, y) in metres of "
+                             f"shape (2,), got shape {goal.shape}: {goal.tolist()}")
         free_before = int(np.count_nonzero(self._belief == FREE))
         nav = self.navigator.navigate(sim, goal)
         self.last_navigation = nav

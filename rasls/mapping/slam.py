@@ -44,6 +44,8 @@ from rasls.mapping.occupancy import OccupancyGrid
 
 def wrap_angle(angle_rad: float | np.ndarray) -> float | np.ndarray:
     """Angle(s) wrapped to ``[-pi, pi)`` radians (a float for a scalar input)."""
+    if isinstance(angle_rad, (int, float)):  # the control loop's scalar path, without numpy
+        return (angle_rad + math.pi) % (2 * math.pi) - math.pi
     wrapped = (np.asarray(angle_rad, dtype=np.float64) + math.pi) % (2 * math.pi) - math.pi
     return float(wrapped) if wrapped.ndim == 0 else wrapped
 

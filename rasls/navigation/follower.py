@@ -24,10 +24,7 @@ import numba
 import numpy as np
 
 from rasls.config import NavigationConfig, RobotConfig
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
+from rasls.mapping.slam import wrap_angle
 
 
 @numba.njit(cache=True, nogil=True)
@@ -212,7 +209,7 @@ class PathFollower:
             # The lookahead point is where the robot stands (path end): aim at the goal.
             tx, ty = gx, gy
             dist_target = math.hypot(tx - x, ty - y)
-        alpha = _wrap(math.atan2(ty - y, tx - x) - yaw)
+        alpha = wrap_angle(math.atan2(ty - y, tx - x) - yaw)
         v_max = self.robot.max_linear_speed_mps
         w_max = self.robot.max_angular_speed_radps
         tol = cfg.heading_tolerance_rad

@@ -13,6 +13,9 @@ from rasls.mapping.grid import GridGeometry
 from rasls.navigation.follower import PathFollower
 from rasls.navigation.planner import REASON_UNREACHABLE, PlanResult, plan_path
 
+_PATH_CHECK_STEP_CELLS = 0.5
+"""Spacing, in cells, of the points at which the rest of a path is checked against the map."""
+
 
 class NavigationStatus(enum.IntEnum):
     """How a navigation ended. ``REACHED`` is the only success."""
@@ -57,7 +60,7 @@ class NavigationResult:
         status: how it ended.
         trajectory: ``[T, 3]`` true poses ``(x_m, y_m, yaw_rad)``, first = where it started.
         path_length_m: length of the executed trajectory (true poses).
-        duration_s: simulated time spent, including turning and planning-free waiting.
+        duration_s: simulated time spent driving and turning (planning takes no simulated time).
         planned_path_xy: the last global plan ``[n, 2]`` in metres (empty when none was found).
         replans: how many times the global path was recomputed after the first plan.
     """
@@ -85,12 +88,13 @@ def _path_blocked(path_xy: np.ndarray, blocked: np.ndarray, grid: GridGeometry,
         return False
     seg = np.diff(path_xy, axis=0)
     lengths = np.linalg.norm(seg, axis=1)
-    step = grid.resolution_m / 2
+    step = grid.resolution_m * _PATH_CHECK_STEP_CELLS
     counts = np.maximum(np.ceil(lengths / step).astype(int), 1)
     t = np.concatenate([np.arange(n) / n for n in counts])
     index = np.repeat(np.arange(len(seg)), counts)
-    points = path_xy[index] + seg[index] * t[:, None]
-    travelled = np.concatenate([[0.0], np.cumsum(lengths)])[index] + lengths[index] * t
+    points = np.vstack([path_xy[index] + seg[index] * t[:, None], path_xy[-1:]])
+    travelled = np.concatenate([np.concatenate([[0.0], np.cumsum(lengths)])[index]
+                                + lengths[index] * t, [lengths.sum()]])
     points = points[travelled >= skip_m]
     cells = grid.world_to_cell(points)
     inside = grid.contains_cell(cells)
@@ -117,7 +121,9 @@ class Navigator:
         return plan_path(blocked, base.grid, base.pose_estimate[:2], goal_xy,
                          cfg.goal_snap_radius_m, start_snap_radius_m=cfg.start_snap_radius_m,
                          clearance_weight=cfg.clearance_weight,
-                         clearance_falloff_m=cfg.clearance_falloff_m)
+                         clearance_falloff_m=cfg.clearance_falloff_m,
+                         shortcut_keeps_clearance=cfg.shortcut_keeps_clearance,
+                         shortcut_slack_cells=cfg.shortcut_slack_cells)
 
     def navigate(self, base: MobileBase, goal_xy: np.ndarray) -> NavigationResult:
         """Drive ``base`` to ``goal_xy`` (metres); see the class docstring for how it ends."""

@@ -13,7 +13,7 @@ visible surface is shallower (a camera sees only an object's near side).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -24,16 +24,6 @@ from rasls.config import DetectorConfig
 from rasls.scene.model import SEMANTIC_CLASSES
 from rasls.sim.camera import CameraFrame
 from rasls.sim.world import BodyLabel
-
-CLASS_DEPTH_PRIOR_M: tuple[float, ...] = (0.7, 0.5, 0.9, 0.45, 0.85, 0.55)
-"""Typical footprint depth of each class of ``SEMANTIC_CLASSES`` (desk, chair, table, chair, sofa,
-coffee table), in metres: what the footprint estimate extends a shallow view to."""
-
-FOOTPRINT_POINTS = 256
-"""At most this many of an object's pixels (evenly strided) are back-projected for its footprint."""
-
-FALSE_DETECTION_MIN_CONFIDENCE = 0.3
-"""False detections get a confidence drawn uniformly between this and the true confidence."""
 
 
 @dataclass(frozen=True)
@@ -96,9 +86,9 @@ class SegmentationDetector:
     """Detects the semantic objects visible in the segmentation mask.
 
     Args:
-        labels: body id -> :class:`BodyLabel` (``OfficeWorld.body_labels``).
-        config: visibility limits and the noise model.
-        depth_prior_m: typical footprint depth per class (defaults to ``CLASS_DEPTH_PRIOR_M``).
+        labels: body id -> :class:`BodyLabel` (``OfficeWorld.body_labels``); bodies not listed
+            (the robot itself, say) are never detected.
+        config: visibility limits, footprint estimation and the noise model.
 
     Example:
         >>> from rasls.scene.model import RobotStart, Scene, SceneObject
@@ -112,25 +102,31 @@ class SegmentationDetector:
         ['sofa']
     """
 
-    def __init__(self, labels: Mapping[int, BodyLabel], config: DetectorConfig | None = None,
-                 depth_prior_m: Sequence[float] = CLASS_DEPTH_PRIOR_M) -> None:
+    def __init__(self, labels: Mapping[int, BodyLabel],
+                 config: DetectorConfig | None = None) -> None:
         self.config = config or DetectorConfig()
-        self.depth_prior_m = tuple(depth_prior_m)
+        self.depth_prior_m = tuple(self.config.class_depth_prior_m)
         classes = {uid: lab.class_index for uid, lab in labels.items()
                    if lab.class_index is not None}
         if classes and max(classes.values()) >= len(self.depth_prior_m):
-            raise ValueError("depth_prior_m needs one entry per semantic class")
+            raise ValueError("DetectorConfig.class_depth_prior_m needs one entry per semantic "
+                             f"class; got {len(self.depth_prior_m)}")
         # Class of each body id, shifted by one so that the background id -1 maps to entry 0.
         self._class_of_id = np.full(max(labels, default=0) + 2, -1, dtype=np.int64)
         for uid, class_index in classes.items():
             self._class_of_id[uid + 1] = class_index
 
+    def _classes_of(self, ids: np.ndarray) -> np.ndarray:
+        """Class of each body id in ``ids`` (-1 for background and unlabelled bodies)."""
+        lookup = ids + 1
+        known = lookup < len(self._class_of_id)
+        return np.where(known, self._class_of_id[np.where(known, lookup, 0)], -1)
+
     def detect(self, frame: CameraFrame, rng: np.random.Generator) -> list[Detection]:
         cfg = self.config
         detections: list[Detection] = []
         ids = frame.body_ids.ravel()
-        lookup = np.clip(ids + 1, 0, len(self._class_of_id) - 1)
-        pixels = np.flatnonzero(self._class_of_id[lookup] >= 0)
+        pixels = np.flatnonzero(self._classes_of(ids) >= 0)
         if len(pixels):
             # Group the semantic pixels by body id in one sort.
             pixels = pixels[np.argsort(ids[pixels], kind="stable")]
@@ -174,7 +170,7 @@ class SegmentationDetector:
         height, width = frame.depth_m.shape
         u0, u1 = sorted(min(max(round(box[i]), 0), width - 1) for i in (0, 2))
         v0, v1 = sorted(min(max(round(box[i]), 0), height - 1) for i in (1, 3))
-        stride = max(1, len(depth) // FOOTPRINT_POINTS)
+        stride = max(1, len(depth) // cfg.footprint_points)
         points = frame.points_world(rows[::stride], cols[::stride], depth[::stride])
         footprint = estimate_footprint(points[:, :2], frame.eye_xyz[:2],
                                        self.depth_prior_m[class_index])
@@ -189,5 +185,6 @@ class SegmentationDetector:
         v0 = int(rng.integers(0, height - bh + 1))
         rows, cols = np.mgrid[v0:v0 + bh, u0:u0 + bw]
         class_index = int(rng.integers(0, len(self.depth_prior_m)))
-        confidence = float(rng.uniform(FALSE_DETECTION_MIN_CONFIDENCE, self.config.confidence))
+        confidence = float(rng.uniform(self.config.false_detection_min_confidence,
+                                       self.config.confidence))
         return self._detection(frame, rows.ravel(), cols.ravel(), class_index, confidence, rng)

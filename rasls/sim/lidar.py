@@ -34,6 +34,7 @@ class Lidar:
         # Beam end points at full range in the robot frame, rotated and shifted per scan.
         self._reach = self.config.max_range_m * np.stack(
             [np.cos(self.angles_rad), np.sin(self.angles_rad)], axis=1)
+        self._last_range_m = np.nextafter(self.config.max_range_m, 0.0)
         self._origins = np.full((n, 3), self.config.mount_height_m)
         self._ends = np.full((n, 3), self.config.mount_height_m)
 
@@ -50,6 +51,8 @@ class Lidar:
         ranges = fraction * cfg.max_range_m
         if cfg.range_noise_std_m > 0:
             ranges += rng.normal(0.0, cfg.range_noise_std_m, size=ranges.shape)
+            # Noise must not turn a return near the end of the range into a no-return.
+            np.minimum(ranges, self._last_range_m, out=ranges)
         ranges[missed] = np.inf
         ranges[ranges < cfg.min_range_m] = np.nan
         return LidarScan(

@@ -26,6 +26,7 @@ import numpy as np
 import pybullet as pb
 
 from rasls.config import RobotConfig
+from rasls.mapping.slam import wrap_angle
 from rasls.scene.model import Scene
 from rasls.scene.shapes import Box, object_boxes, wall_box
 
@@ -221,7 +222,7 @@ class OfficeWorld:
         else:
             x += v * duration_s * math.cos(yaw)
             y += v * duration_s * math.sin(yaw)
-        candidate = np.array([x, y, math.atan2(math.sin(new_yaw), math.cos(new_yaw))])
+        candidate = np.array([x, y, wrap_angle(new_yaw)])
         self.time_s += duration_s
         self._place_robot(candidate)
         if self._placed_robot_touches():
