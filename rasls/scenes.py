@@ -6,19 +6,25 @@ Usage (``key=value`` arguments, as with Hydra overrides)::
     python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
     python -m rasls.scenes validate scene=<file>
 
+Arguments are parsed by :func:`rasls.cli.parse_key_values`, as for the other command lines; a key
+may be given once, and never with an empty value.
+
 Exit codes: 0 on success, 1 when a scene is refused (the reason goes to stderr, without a traceback)
-or a file cannot be written, 2 on a usage error (unknown command or key, missing or malformed
-value).
+or a file cannot be written, 2 on a usage error (unknown command or key, repeated, missing or
+malformed value).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+from rasls.cli import UsageError, parse_key_values
 from rasls.config import MappingConfig
 from rasls.scene.generator import GENERATOR_PRESETS, generate_set
 from rasls.scene.loader import SceneError, load_scene, save_scene
@@ -39,69 +45,42 @@ EXIT_REFUSED = 1
 EXIT_USAGE = 2
 
 
-class UsageError(Exception):
-    """The command line is malformed."""
-
-
 @dataclass(frozen=True)
 class _Command:
-    run: Callable[[Mapping[str, str]], int]
-    required: tuple[str, ...]
-    optional: Mapping[str, str] = field(default_factory=dict)
-    """Optional keys and their default values."""
-
-    @property
-    def keys(self) -> tuple[str, ...]:
-        return (*self.required, *self.optional)
+    run: Callable[[Mapping[str, Any]], int]
+    defaults: Mapping[str, Any]
+    """Every key with its default (``None`` for a required one); values take the default's type."""
+    required: tuple[str, ...] = ()
 
 
-def _parse(argv: Sequence[str]) -> tuple[_Command, dict[str, str]]:
+def _parse(argv: Sequence[str]) -> tuple[_Command, dict[str, Any]]:
     """The command named by ``argv[0]`` and its ``key=value`` arguments, defaults filled in."""
-    name, *pairs = argv
+    name, *words = argv
     if name not in _COMMANDS:
         raise UsageError(f"unknown command {name!r}; commands: {', '.join(_COMMANDS)}")
     command = _COMMANDS[name]
-    values: dict[str, str] = {}
-    for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise UsageError(f"{name}: argument {pair!r} is not key=value")
-        if key not in command.keys:
-            raise UsageError(f"{name}: unknown key {key!r}; known keys: {', '.join(command.keys)}")
-        if key in values:
-            raise UsageError(f"{name}: key {key!r} given twice")
-        if not value:
-            raise UsageError(f"{name}: key {key!r} has no value")
-        values[key] = value
-    missing = [key for key in command.required if key not in values]
-    if missing:
-        raise UsageError(f"{name}: missing required key(s) {', '.join(missing)}")
-    return command, {**command.optional, **values}
-
-
-def _integer(values: Mapping[str, str], key: str, least: int) -> int:
     try:
-        number = int(values[key])
-    except ValueError as err:
-        raise UsageError(f"{key}={values[key]!r} is not an integer") from err
-    if number < least:
-        raise UsageError(f"{key}={number} must be at least {least}")
-    return number
+        values = parse_key_values(words, command.defaults, command.required, allow_empty=False)
+    except UsageError as err:
+        raise UsageError(f"{name}: {err}") from err
+    return command, values
 
 
-def _positive_float(values: Mapping[str, str], key: str) -> float:
-    try:
-        number = float(values[key])
-    except ValueError as err:
-        raise UsageError(f"{key}={values[key]!r} is not a number") from err
-    if not number > 0:
-        raise UsageError(f"{key}={number} must be positive")
-    return number
+def _at_least(values: Mapping[str, Any], key: str, least: int) -> int:
+    if values[key] < least:
+        raise UsageError(f"{key}={values[key]} must be at least {least}")
+    return values[key]
 
 
-def _generate(values: Mapping[str, str]) -> int:
-    count = _integer(values, "n", 1)
-    seed = _integer(values, "seed", 0)
+def _positive_finite(values: Mapping[str, Any], key: str) -> float:
+    if not 0 < values[key] < math.inf:
+        raise UsageError(f"{key}={values[key]} must be positive and finite")
+    return values[key]
+
+
+def _generate(values: Mapping[str, Any]) -> int:
+    count = _at_least(values, "n", 1)
+    seed = _at_least(values, "seed", 0)
     style = values["style"]
     if style not in GENERATOR_PRESETS:
         raise UsageError(f"style={style!r}; known styles: {', '.join(GENERATOR_PRESETS)}")
@@ -113,16 +92,16 @@ def _generate(values: Mapping[str, str]) -> int:
     return EXIT_OK
 
 
-def _render(values: Mapping[str, str]) -> int:
+def _render(values: Mapping[str, Any]) -> int:
     from rasls.scene.render import render_scene  # matplotlib loads only when drawing
 
-    resolution = _positive_float(values, "resolution_m")
+    resolution = _positive_finite(values, "resolution_m")
     path = render_scene(load_scene(values["scene"]), values["out"], resolution_m=resolution)
     print(f"wrote {path}")
     return EXIT_OK
 
 
-def _validate(values: Mapping[str, str]) -> int:
+def _validate(values: Mapping[str, Any]) -> int:
     path = values["scene"]
     scene = load_scene(path)
     print(f"OK {path}: {summary(scene)}")
@@ -143,11 +122,12 @@ def summary(scene: Scene) -> str:
 
 
 _COMMANDS: dict[str, _Command] = {
-    "generate": _Command(_generate, required=("out",),
-                         optional={"n": "16", "seed": "0", "style": "train"}),
-    "render": _Command(_render, required=("scene", "out"),
-                       optional={"resolution_m": str(MappingConfig.resolution_m)}),
-    "validate": _Command(_validate, required=("scene",)),
+    "generate": _Command(_generate, {"out": None, "n": 16, "seed": 0, "style": "train"},
+                         required=("out",)),
+    "render": _Command(_render, {"scene": None, "out": None,
+                                 "resolution_m": MappingConfig.resolution_m},
+                       required=("scene", "out")),
+    "validate": _Command(_validate, {"scene": None}, required=("scene",)),
 }
 
 

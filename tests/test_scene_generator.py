@@ -11,14 +11,20 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import rasls.scene.embedded
 from rasls.config import ConfigError
 from rasls.scene import Scene, SceneObject
-from rasls.scene.embedded import EMBEDDED_SETS, embedded_scene_paths, load_embedded
+from rasls.scene.embedded import (
+    EMBEDDED_SETS,
+    SPLITS,
+    embedded_scene_paths,
+    generate_embedded,
+    load_embedded,
+)
 from rasls.scene.generator import (
     GENERATOR_PRESETS,
     OfficeGeneratorConfig,
     generate_office,
-    generate_set,
     generator_preset,
 )
 from rasls.scene.loader import check_scene, scene_from_dict, scene_to_dict
@@ -204,8 +210,19 @@ def test_embedded_sets_have_16_train_and_4_val_scenes() -> None:
 
 
 def test_embedded_sets_are_what_the_generator_writes() -> None:
+    assert SPLITS == ("train", "val")
     for split, (count, seed) in EMBEDDED_SETS.items():
-        assert load_embedded(split) == generate_set(split, count, seed)
+        assert len(embedded_scene_paths(split)) == count
+        assert load_embedded(split) == generate_embedded(split)
+        assert generate_embedded(split)[0] == generate_office(
+            seed, GENERATOR_PRESETS[split], f"office_{split}_00")
+
+
+def test_the_documented_commands_write_the_embedded_sets() -> None:
+    for split, (count, seed) in EMBEDDED_SETS.items():
+        command = (f"python -m rasls.scenes generate out=rasls/scene/data/{split} n={count} "
+                   f"seed={seed} style={split}")
+        assert command in (rasls.scene.embedded.__doc__ or ""), command
 
 
 def test_embedded_val_walls_differ_from_train_walls() -> None:

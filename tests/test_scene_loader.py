@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import pickle
 from collections.abc import Callable
@@ -15,8 +16,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import rasls.scene
+from rasls.config import RobotConfig
 from rasls.scene import CATEGORIES, SCENE_FORMAT, RobotStart, Scene, SceneObject, Wall
 from rasls.scene.loader import (
+    START_CLEARANCE_M,
     SceneError,
     check_scene,
     load_scene,
@@ -168,6 +171,36 @@ RULES: list[tuple[str, Callable[[dict[str, Any]], None], str, tuple[str, ...]]] 
     ("yaw boolean", _set("objects/0/yaw", True), "objects[0].yaw", ("must be a number",)),
     ("start not finite", _set("robot/start", [1.0, float("nan"), 0.0]), "robot.start[1]",
      ("finite number",)),
+    ("start touching a wall", _set("robot/start", [1.0, 0.27, 0.0]), "robot.start",
+     ("too close to an obstacle", "within 0.01 m of walls[0]", "radius 0.22 m")),
+    ("start 1 mm from a wall", _set("robot/start", [1.0, 0.271, 0.0]), "robot.start",
+     ("within 0.01 m of walls[0]", "gap 0.0010 m")),
+    ("start 5 mm from a cabinet", _set("robot/start", [11.5, 8.825, 0.0]), "robot.start",
+     ("within 0.01 m of objects[2] (obstacle)", "gap 0.0050 m")),
+    ("bounds too large", _set("bounds", [[0.0, 0.0], [100000.0, 10.0]]), "bounds",
+     ("extent 100000 x 10 m", "larger than 100 m on a side")),
+    ("bounds too large far out", _set("bounds", [[-1e308, 0.0], [1e308, 10.0]]), "bounds",
+     ("larger than 100 m",)),
+    ("bounds infinite", _set("bounds", [[0.0, 0.0], [float("inf"), 10.0]]), "bounds[1][0]",
+     ("must be a finite number", "inf")),
+    ("thickness infinite", _set("walls/1/thickness", float("-inf")), "walls[1].thickness",
+     ("must be a finite number",)),
+    ("yaw not a number", _set("objects/0/yaw", float("nan")), "objects[0].yaw",
+     ("must be a finite number", "nan")),
+    ("size a huge integer", _set("objects/0/size", [10**400, 0.7, 0.75]), "objects[0].size[0]",
+     ("must be a finite number", "digits, too large for a float")),
+    ("thickness a huge integer", _set("walls/1/thickness", int("9" * 400)),
+     "walls[1].thickness", ("must be a finite number", "an integer of 400 digits, too large")),
+    ("start a huge integer", _set("robot/start", [-(10**400), 1.0]), "robot.start[0]",
+     ("must be a finite number",)),
+    ("bounds a huge integer", _set("bounds", [[0, 0], [10**400, 10]]), "bounds[1][0]",
+     ("must be a finite number",)),
+    ("object larger than a scene", _set("objects/2/size", [0.5, 0.9, 1000.0]), "objects[2].size",
+     ("must be at most 100 m on every axis",)),
+    ("wall thicker than a scene", _set("walls/1/thickness", 150.0), "walls[1].thickness",
+     ("must be at most 100 m",)),
+    ("wall higher than a scene", _set("walls/1/height", 1e300), "walls[1].height",
+     ("must be at most 100 m",)),
     ("robot not a mapping", _set("robot", [1.0, 1.0]), "robot", ("must be a mapping",)),
     ("object not a mapping", _set("objects/0", "desk"), "objects[0]", ("must be a mapping",)),
 ]
@@ -229,6 +262,91 @@ def test_scene_error_pickles() -> None:
     err = SceneError("a.yaml", "objects[3]", "unknown category 'lamp'")
     again = pickle.loads(pickle.dumps(err))
     assert str(again) == "a.yaml: objects[3]: unknown category 'lamp'"
+
+
+def test_an_integer_beyond_the_digit_limit_is_refused(tmp_path: Path) -> None:
+    text = yaml.safe_dump(valid_document(), sort_keys=False).replace("thickness: 0.12",
+                                                                     f"thickness: {'7' * 5000}")
+    path = write(tmp_path, text)
+    with pytest.raises(SceneError) as caught:
+        load_scene(path)
+    assert str(caught.value).startswith(f"{path}: document: invalid YAML value (")
+    assert len(str(caught.value)) < 300
+
+
+def test_a_huge_integer_in_a_list_is_quoted_short() -> None:
+    document = mutated(_set("robot/start", [1.0, 1.0, 0.0, 7 ** 6000]))
+    with pytest.raises(SceneError) as caught:
+        scene_from_dict(document)
+    assert caught.value.entry == "robot.start"
+    assert "a list holding an integer too long to print" in str(caught.value)
+
+
+def test_bounds_of_the_largest_extent_load() -> None:
+    document = mutated(_set("bounds", [[-50.0, 0.0], [50.0, 100.0]]))
+    assert scene_from_dict(document).size_m == (100.0, 100.0)
+
+
+def test_check_scene_refuses_non_finite_numbers_of_a_scene_in_memory() -> None:
+    scene = scene_from_dict(valid_document())
+    bad_wall = dataclasses.replace(scene.walls[1], end=(6.0, math.inf))
+    with pytest.raises(SceneError, match=r"^<scene>: walls\[1\]\.end\[1\]: must be a finite"):
+        check_scene(dataclasses.replace(scene, walls=(scene.walls[0], bad_wall)))
+    with pytest.raises(SceneError, match=r"^<scene>: robot\.start\[2\]: must be a finite"):
+        check_scene(dataclasses.replace(scene, robot_start=RobotStart(1.0, 1.0, math.nan)))
+    with pytest.raises(SceneError, match=r"^<scene>: bounds\[0\]\[0\]: must be a number"):
+        check_scene(dataclasses.replace(scene, bounds=((None, 0.0), (12.0, 10.0))))
+
+
+# ---- the robot's start clearance: the wall along y = 0 (thickness 0.1) has its face at y = 0.05
+
+
+def start_at(y: float) -> Scene:
+    return dataclasses.replace(scene_from_dict(valid_document()), robot_start=RobotStart(1.0, y))
+
+
+def test_start_one_millimetre_from_a_wall_face_is_refused() -> None:
+    with pytest.raises(SceneError) as caught:
+        check_scene(start_at(0.05 + 0.22 + 0.001))
+    assert caught.value.entry == "robot.start"
+    assert f"comes within {START_CLEARANCE_M} m of walls[0] (gap 0.0010 m" in caught.value.rule
+
+
+def test_start_five_centimetres_from_a_wall_face_is_accepted() -> None:
+    check_scene(start_at(0.05 + 0.22 + 0.05))
+
+
+def test_start_exactly_the_clearance_from_a_wall_face_is_accepted() -> None:
+    check_scene(start_at(0.05 + 0.22 + START_CLEARANCE_M))
+    with pytest.raises(SceneError, match=r"within 0\.01 m of walls"):
+        check_scene(start_at(0.05 + 0.22 + START_CLEARANCE_M - 1e-4))
+
+
+def test_a_larger_robot_refuses_a_start_the_default_robot_accepts() -> None:
+    scene = start_at(0.05 + 0.22 + 0.05)  # a 5 cm gap for the default 0.22 m radius
+    check_scene(scene)
+    check_scene(scene, robot=RobotConfig(radius_m=0.25))  # a 2 cm gap
+    with pytest.raises(SceneError) as caught:
+        check_scene(scene, robot=RobotConfig(radius_m=0.265))  # a 5 mm gap
+    assert str(caught.value).startswith("<scene>: robot.start: ")
+    assert "radius 0.265 m" in str(caught.value)
+    assert "within 0.01 m of walls[0]" in str(caught.value)
+    with pytest.raises(SceneError, match=r"lies inside an obstacle: .* overlaps walls\[0\]"):
+        check_scene(scene, robot=RobotConfig(radius_m=0.3))
+
+
+def test_a_taller_robot_keeps_its_clearance_from_parts_the_default_robot_passes_under() -> None:
+    # Under the desk top (0.75 m) between the legs: the top is above the default 0.18 m body.
+    scene = scene_from_dict(mutated(_set("robot/start", [2.0, 3.0, 0.0])))
+    check_scene(scene)
+    with pytest.raises(SceneError, match=r"inside an obstacle: .* overlaps objects\[0\]"):
+        check_scene(scene, robot=RobotConfig(body_height_m=1.0))
+
+
+def test_check_scene_names_the_scene_file_by_default(tmp_path: Path) -> None:
+    scene = load_scene(write(tmp_path, valid_document(), "office.yaml"))
+    with pytest.raises(SceneError, match=r"office\.yaml: robot\.start: .*within 0\.01 m"):
+        check_scene(scene, robot=RobotConfig(radius_m=0.945))
 
 
 def test_check_scene_names_its_source() -> None:

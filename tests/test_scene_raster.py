@@ -9,13 +9,16 @@ import pytest
 
 from rasls.mapping.cells import FREE, OCCUPIED
 from rasls.mapping.grid import GridGeometry
+from rasls.mapping.kernels import disc_kernel
+from rasls.navigation import inflate
 from rasls.scene import SEMANTIC_CLASSES, RobotStart, Scene, SceneObject, Wall
 from rasls.scene.raster import (
     GroundTruthRaster,
-    disc_kernel,
+    configuration_space,
     fill_polygons,
     rasterize_scene,
     robot_reachable,
+    swept_area,
 )
 from rasls.scene.shapes import object_boxes
 
@@ -171,6 +174,33 @@ def test_rotated_boxes_fill_about_their_area() -> None:
 
 
 def test_disc_kernel_is_a_disc() -> None:
-    kernel = disc_kernel(0.22, RES)
+    kernel = disc_kernel(0.22 / RES)  # 4.4 cells
     assert kernel.shape == (9, 9)
     assert kernel[4, 0] == 1 and kernel[0, 0] == 0 and kernel.sum() == 61
+    assert kernel[1, 1] == 1 and kernel[0, 3] == 1  # offsets (3, 3): 4.24 cells; (4, 1): 4.12
+    assert kernel[0, 2] == 0  # offset (4, 2): 4.47 cells
+    assert disc_kernel(0.22 / RES) is kernel and not kernel.flags.writeable
+
+
+def test_robot_disc_reaches_a_radius_that_is_a_whole_number_of_cells() -> None:
+    # 0.15 / 0.05 is 2.9999999999999996 in floating point; the cell 3 away is still in reach.
+    grid = GridGeometry.from_bounds(((0.0, 0.0), (1.0, 1.0)), RES)
+    centre = np.zeros(grid.shape, dtype=bool)
+    centre[10, 10] = True
+    swept = swept_area(centre, grid, 0.15)
+    assert swept[10, 13] and swept[13, 10] and swept[7, 10] and swept[10, 7]
+    assert swept[12, 12] and not swept[12, 13]  # offsets (2, 2): 2.83 cells; (2, 3): 3.61
+    assert np.count_nonzero(swept) == 29  # the 5 x 5 square and the 4 axis cells at 3
+
+
+def test_configuration_space_blocks_what_the_costmap_blocks() -> None:
+    grid = GridGeometry.from_bounds(((0.0, 0.0), (2.0, 2.0)), RES)
+    rng = np.random.default_rng(3)
+    free = rng.random(grid.shape) > 0.01
+    belief = np.where(free, FREE, OCCUPIED).astype(np.uint8)
+    for radius in (0.1, 0.15, 0.22, 0.3):
+        cspace = configuration_space(free, grid, radius)
+        blocked = inflate(belief, grid, radius, 0.0)
+        k = int(radius / RES + 1e-9)  # the raster also blocks the disc's reach along the border
+        interior = (slice(k, -k), slice(k, -k))
+        assert np.array_equal(cspace[interior], ~blocked[interior]), radius

@@ -57,6 +57,26 @@ def test_validate_refuses_a_missing_file(tmp_path: Path, capsys: pytest.CaptureF
     assert "nowhere.yaml: file: cannot be read" in capsys.readouterr().err
 
 
+def test_validate_refuses_huge_bounds_without_rasterising(tmp_path: Path, good_scene: Path,
+                                                          capsys: pytest.CaptureFixture) -> None:
+    path = tmp_path / "huge.yaml"
+    path.write_text(good_scene.read_text().replace("bounds: [[0.0, 0.0], [10.0, 10.0]]",
+                                                   "bounds: [[0.0, 0.0], [100000.0, 10.0]]", 1))
+    assert main(["validate", f"scene={path}"]) == EXIT_REFUSED
+    assert f"{path}: bounds: extent 100000 x 10 m is larger than 100 m" in capsys.readouterr().err
+
+
+def test_validate_refuses_a_huge_integer_without_a_traceback(tmp_path: Path,
+                                                             good_scene: Path) -> None:
+    path = tmp_path / "huge_number.yaml"
+    path.write_text(good_scene.read_text().replace("thickness: 0.15", f"thickness: {'9' * 400}", 1))
+    done = subprocess.run([sys.executable, "-m", "rasls.scenes", "validate", f"scene={path}"],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == EXIT_REFUSED
+    assert f"{path}: walls[0].thickness: must be a finite number" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
 def test_generate_writes_named_reproducible_scenes(tmp_path: Path) -> None:
     out = tmp_path / "scenes"
     assert main(["generate", f"out={out}", "n=2", "seed=5", "style=val"]) == EXIT_OK
@@ -90,14 +110,18 @@ def test_render_refuses_a_bad_scene(bad_scene: Path, tmp_path: Path,
 @pytest.mark.parametrize(("argv", "words"), [
     ([], "usage:"),
     (["explode"], "unknown command 'explode'"),
-    (["validate"], "missing required key(s) scene"),
+    (["validate"], "validate: missing required key(s): scene"),
     (["validate", "file=a.yaml"], "unknown key 'file'; known keys: scene"),
-    (["validate", "a.yaml"], "is not key=value"),
+    (["validate", "a.yaml"], "validate: argument 'a.yaml' is not of the form key=value"),
     (["validate", "scene="], "has no value"),
-    (["validate", "scene=a.yaml", "scene=b.yaml"], "given twice"),
-    (["render", "scene=a.yaml"], "missing required key(s) out"),
+    (["validate", "scene=a.yaml", "scene=b.yaml"], "validate: key 'scene' given twice"),
+    (["generate", "out=x", "n=3", "n=3"], "generate: key 'n' given twice"),
+    (["render", "scene=a.yaml"], "render: missing required key(s): out"),
     (["render", "scene=a.yaml", "out=b.png", "resolution_m=0"], "must be positive"),
-    (["generate", "n=3"], "missing required key(s) out"),
+    (["render", "scene=a.yaml", "out=b.png", "resolution_m=inf"], "must be positive and finite"),
+    (["render", "scene=a.yaml", "out=b.png", "resolution_m=fine"], "is not a number"),
+    (["render", "scene=a.yaml", "size=3"], "known keys: out, resolution_m, scene"),
+    (["generate", "n=3"], "generate: missing required key(s): out"),
     (["generate", "out=x", "n=three"], "is not an integer"),
     (["generate", "out=x", "n=0"], "must be at least 1"),
     (["generate", "out=x", "seed=-1"], "must be at least 0"),

@@ -1,8 +1,8 @@
 """Navigation: inflated costmaps, A* global planning, pure-pursuit path following."""
 
+from rasls.mapping.kernels import disc_kernel
 from rasls.navigation.costmap import (
     clearance_m,
-    disc_kernel,
     distance_to_mask_m,
     inflate,
     inflate_for,

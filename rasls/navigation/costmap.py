@@ -11,31 +11,13 @@ closing of the free space covers as free.
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import cv2
 import numpy as np
 
 from rasls.config import NavigationConfig, RobotConfig
 from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
 from rasls.mapping.grid import GridGeometry
-
-_KERNEL_CACHE_SIZE = 32
-
-
-@lru_cache(maxsize=_KERNEL_CACHE_SIZE)
-def disc_kernel(radius_cells: float) -> np.ndarray:
-    """``uint8`` ``(2k+1) x (2k+1)`` disc: offsets ``(di, dj)`` with ``di^2 + dj^2 <= radius^2``.
-
-    Example:
-        >>> disc_kernel(1.0).tolist()
-        [[0, 1, 0], [1, 1, 1], [0, 1, 0]]
-    """
-    k = int(np.floor(radius_cells + 1e-9))
-    di, dj = np.mgrid[-k:k + 1, -k:k + 1]
-    kernel = ((di * di + dj * dj) <= radius_cells * radius_cells + 1e-9).astype(np.uint8)
-    kernel.flags.writeable = False
-    return kernel
+from rasls.mapping.kernels import disc_kernel
 
 
 def _obstacles(belief: np.ndarray, extra_obstacles: np.ndarray | None) -> np.ndarray:

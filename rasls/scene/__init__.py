@@ -1,6 +1,6 @@
 """Scenes: the ``rasls-scene/1`` format, loading and validation, generation, rasters, rendering."""
 
-from rasls.scene.embedded import embedded_scene_paths, load_embedded
+from rasls.scene.embedded import embedded_scene_paths, generate_embedded, load_embedded
 from rasls.scene.generator import OfficeGeneratorConfig, generate_office
 from rasls.scene.loader import (
     SceneError,
@@ -36,6 +36,7 @@ __all__ = [
     "Wall",
     "check_scene",
     "embedded_scene_paths",
+    "generate_embedded",
     "generate_office",
     "load_embedded",
     "load_scene",

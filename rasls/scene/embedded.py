@@ -2,7 +2,8 @@
 
 The files live in ``rasls/scene/data/<split>/`` and are found through :mod:`importlib.resources`, so
 they load from a normal (non-editable) install as well as from a source checkout. They were written
-by the generator and are reproduced exactly by::
+by the generator with the counts and seeds of :data:`EMBEDDED_SETS`; :func:`generate_embedded`
+builds them again in memory, and these commands write them again::
 
     python -m rasls.scenes generate out=rasls/scene/data/train n=16 seed=0 style=train
     python -m rasls.scenes generate out=rasls/scene/data/val n=4 seed=1000 style=val
@@ -17,21 +18,27 @@ from importlib.resources import files
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from rasls.scene.generator import generate_set
 from rasls.scene.loader import load_scene, scene_from_yaml
 from rasls.scene.model import Scene
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
 
-SPLITS: tuple[str, ...] = ("train", "val")
 EMBEDDED_SETS: dict[str, tuple[int, int]] = {"train": (16, 0), "val": (4, 1000)}
-"""Per split: the number of scenes and the first generator seed they were written with."""
+"""Per split (also the generator style it was written with): the number of scenes and the first
+generator seed."""
+SPLITS: tuple[str, ...] = tuple(EMBEDDED_SETS)
 SCENE_SUFFIX = ".yaml"
 
 
-def _entries(split: str) -> list[Traversable]:
+def _check_split(split: str) -> None:
     if split not in SPLITS:
         raise ValueError(f"unknown scene split {split!r}; known splits: {', '.join(SPLITS)}")
+
+
+def _entries(split: str) -> list[Traversable]:
+    _check_split(split)
     folder = files("rasls.scene").joinpath("data", split)
     return sorted((e for e in folder.iterdir() if e.name.endswith(SCENE_SUFFIX)),
                   key=lambda e: e.name)
@@ -63,3 +70,14 @@ def load_embedded(split: str) -> list[Scene]:
             source = f"rasls.scene/data/{split}/{entry.name}"
             scenes.append(scene_from_yaml(entry.read_text(encoding="utf-8"), source=source))
     return scenes
+
+
+def generate_embedded(split: str) -> list[Scene]:
+    """The scenes of ``split`` as the generator builds them from :data:`EMBEDDED_SETS`.
+
+    Equal to :func:`load_embedded` ``(split)`` as long as the shipped files are up to date with
+    the generator (a test checks this).
+    """
+    _check_split(split)
+    count, seed = EMBEDDED_SETS[split]
+    return generate_set(split, count, seed)

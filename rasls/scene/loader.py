@@ -17,12 +17,16 @@ A scene file is YAML in metres and radians::
 out (or empty) for a scene without them. ``robot.start`` may give ``[x, y]`` alone, with yaw 0.
 
 Every refusal is a :class:`SceneError` whose message reads ``<file>: <entry>: <rule>``, e.g.
-``office.yaml: objects[3].category: unknown category 'lamp'; valid categories: ...``.
+``office.yaml: objects[3].category: unknown category 'lamp'; valid categories: ...``. Numbers
+must be finite (no ``.nan``, ``.inf`` or integers too large for a float); bounds, sizes and
+thicknesses are at most :data:`MAX_SCENE_EXTENT_M`; the robot's start keeps
+:data:`START_CLEARANCE_M` from every obstacle below its body.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -55,8 +59,15 @@ REQUIRED_ROBOT_KEYS: tuple[str, ...] = ("start",)
 
 WALL_BOUNDS_TOLERANCE_M = 0.05
 """How far a wall's end point may lie outside the bounds (one map cell)."""
-CONTACT_TOLERANCE_M = 1e-9
-"""A robot disc that only touches an obstacle's face is not inside it."""
+MAX_SCENE_EXTENT_M = 100.0
+"""The largest side of a scene's bounds, and the largest wall thickness, wall height or object
+size: a ground-truth raster of 100 x 100 m at 0.05 m holds 4 million cells."""
+START_CLEARANCE_M = 0.01
+"""The least gap between the robot's disc at its start and any wall or furniture part below the
+robot's body height. The simulator reports contact from a millimetre or two before two shapes
+touch, so a start closer than this could not move."""
+CLEARANCE_TOLERANCE_M = 1e-9
+"""Float noise forgiven when a gap is compared with :data:`START_CLEARANCE_M`."""
 
 _YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 """libyaml's safe loader where PyYAML was built with it (ten times faster), else PyYAML's."""
@@ -113,6 +124,8 @@ def scene_from_yaml(text: str, source: str = "<scene>", path: Path | None = None
     except yaml.YAMLError as err:
         raise SceneError(source, _yaml_error_place(err),
                          f"invalid YAML ({_yaml_problem(err)})") from err
+    except ValueError as err:  # a value the YAML constructor cannot build, e.g. a 5000-digit int
+        raise SceneError(source, "document", f"invalid YAML value ({_clip(str(err))})") from err
     return scene_from_dict(data, source=source, path=path)
 
 
@@ -131,10 +144,11 @@ def scene_from_dict(data: Any, source: str = "<scene>", path: Path | None = None
     top = reader.mapping(data, "top level", TOP_KEYS, REQUIRED_TOP_KEYS)
     fmt = top["format"]
     if fmt != SCENE_FORMAT:
-        raise SceneError(source, "format", f"unsupported format {fmt!r}; expected {SCENE_FORMAT!r}")
+        raise SceneError(source, "format", f"unsupported format {_show(fmt)}; expected "
+                                           f"{SCENE_FORMAT!r}")
     name = top["name"]
     if not isinstance(name, str) or not name.strip():
-        raise SceneError(source, "name", f"must be a non-empty string, got {name!r}")
+        raise SceneError(source, "name", f"must be a non-empty string, got {_show(name)}")
     bounds = reader.bounds(top["bounds"], "bounds")
     walls = tuple(
         reader.wall(item, f"walls[{i}]") for i, item in enumerate(reader.sequence(top, "walls"))
@@ -151,27 +165,80 @@ def scene_from_dict(data: Any, source: str = "<scene>", path: Path | None = None
     return scene
 
 
-def check_scene(scene: Scene, source: str = "<scene>", robot: RobotConfig | None = None) -> None:
+def check_scene(scene: Scene, source: str | None = None, robot: RobotConfig | None = None) -> None:
     """Check the value rules of a scene in memory (what :func:`load_scene` checks after parsing).
 
-    Rules: bounds ordered; walls of positive length, thickness and height, with end points inside
-    the bounds (within :data:`WALL_BOUNDS_TOLERANCE_M`); objects of a known category, positive size
-    and a position inside the bounds; a robot start inside the bounds whose disc (radius
-    ``robot.radius_m``) overlaps no wall or furniture part reaching below ``robot.body_height_m``.
+    Rules: every number finite; bounds ordered, at most :data:`MAX_SCENE_EXTENT_M` on a side;
+    walls of positive length, thickness and height (thickness and height at most
+    :data:`MAX_SCENE_EXTENT_M`), with end points inside the bounds (within
+    :data:`WALL_BOUNDS_TOLERANCE_M`); objects of a known category, positive size (at most
+    :data:`MAX_SCENE_EXTENT_M`) and a position inside the bounds; a robot start inside the bounds
+    whose disc (radius ``robot.radius_m``) keeps at least :data:`START_CLEARANCE_M` from every
+    wall or furniture part reaching below ``robot.body_height_m``.
+
+    Args:
+        scene: the scene.
+        source: the name used in messages; the scene's file (or ``<scene>``) by default.
+        robot: the robot whose disc must fit at the start; :class:`RobotConfig` by default, so an
+            environment configured with a larger robot re-checks with
+            ``check_scene(scene, robot=config.robot)``.
 
     Raises:
         SceneError: naming ``source``, the entry and the rule.
     """
+    if source is None:
+        source = str(scene.source) if scene.source is not None else "<scene>"
     robot = robot or RobotConfig()
+    _check_finite(scene, source)
     (x0, y0), (x1, y1) = scene.bounds
     if not (x0 < x1 and y0 < y1):
         raise SceneError(source, "bounds", f"min corner {[x0, y0]} must lie below max corner "
                                            f"{[x1, y1]} on both axes")
+    if max(x1 - x0, y1 - y0) > MAX_SCENE_EXTENT_M:
+        raise SceneError(source, "bounds", f"extent {x1 - x0:g} x {y1 - y0:g} m is larger than "
+                                           f"{MAX_SCENE_EXTENT_M:g} m on a side (the largest "
+                                           "scene supported)")
     for i, wall in enumerate(scene.walls):
         _check_wall(wall, f"walls[{i}]", scene.bounds, source)
     for i, obj in enumerate(scene.objects):
         _check_object(obj, f"objects[{i}]", scene.bounds, source)
     _check_robot_start(scene, robot, source)
+
+
+def _check_finite(scene: Scene, source: str) -> None:
+    """Every number of ``scene`` is finite (a scene built in memory skips the reader's check)."""
+    start = scene.robot_start
+    numbers: list[tuple[str, Any]] = [
+        (f"bounds[{i}][{j}]", v) for i, corner in enumerate(scene.bounds)
+        for j, v in enumerate(corner)]
+    for i, wall in enumerate(scene.walls):
+        numbers += [(f"walls[{i}].{key}[{j}]", v) for key, point in
+                    (("start", wall.start), ("end", wall.end)) for j, v in enumerate(point)]
+        numbers += [(f"walls[{i}].thickness", wall.thickness_m),
+                    (f"walls[{i}].height", wall.height_m)]
+    for i, obj in enumerate(scene.objects):
+        numbers += [(f"objects[{i}].position[{j}]", v) for j, v in enumerate(obj.position)]
+        numbers += [(f"objects[{i}].size[{j}]", v) for j, v in enumerate(obj.size)]
+        numbers.append((f"objects[{i}].yaw", obj.yaw))
+    numbers += [(f"robot.start[{j}]", v) for j, v in enumerate((start.x, start.y, start.yaw))]
+    for entry, value in numbers:
+        rule = _number_problem(value)
+        if rule:
+            raise SceneError(source, entry, rule)
+
+
+def _number_problem(value: Any) -> str | None:
+    """Why ``value`` is not a finite number, or ``None`` when it is one."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):  # numpy's too
+        return f"must be a number, got {_show(value)}"
+    try:
+        number = float(value)
+    except OverflowError:
+        return (f"must be a finite number, got an integer of {_digits(value)} digits, too large "
+                "for a float")
+    if not math.isfinite(number):
+        return f"must be a finite number, got {value!r}"
+    return None
 
 
 def _check_wall(wall: Wall, entry: str, bounds: tuple[tuple[float, float], tuple[float, float]],
@@ -183,6 +250,10 @@ def _check_wall(wall: Wall, entry: str, bounds: tuple[tuple[float, float], tuple
         raise SceneError(source, f"{entry}.thickness", f"must be positive, got {wall.thickness_m}")
     if not wall.height_m > 0:
         raise SceneError(source, f"{entry}.height", f"must be positive, got {wall.height_m}")
+    for key, value in (("thickness", wall.thickness_m), ("height", wall.height_m)):
+        if value > MAX_SCENE_EXTENT_M:
+            raise SceneError(source, f"{entry}.{key}", f"must be at most {MAX_SCENE_EXTENT_M:g} m, "
+                                                       f"got {value:g}")
     for key, point in (("start", wall.start), ("end", wall.end)):
         if not _inside(point, bounds, WALL_BOUNDS_TOLERANCE_M):
             raise SceneError(source, f"{entry}.{key}",
@@ -193,11 +264,15 @@ def _check_wall(wall: Wall, entry: str, bounds: tuple[tuple[float, float], tuple
 def _check_object(obj: SceneObject, entry: str,
                   bounds: tuple[tuple[float, float], tuple[float, float]], source: str) -> None:
     if obj.category not in CATEGORIES:
-        raise SceneError(source, f"{entry}.category", f"unknown category {obj.category!r}; valid "
-                                                      f"categories: {', '.join(CATEGORIES)}")
+        raise SceneError(source, f"{entry}.category",
+                         f"unknown category {_show(obj.category)}; valid categories: "
+                         f"{', '.join(CATEGORIES)}")
     if not all(v > 0 for v in obj.size):
         raise SceneError(source, f"{entry}.size", "must be positive on every axis (length, width, "
                                                   f"height), got {list(obj.size)}")
+    if max(obj.size) > MAX_SCENE_EXTENT_M:
+        raise SceneError(source, f"{entry}.size", f"must be at most {MAX_SCENE_EXTENT_M:g} m on "
+                                                  f"every axis, got {list(obj.size)}")
     if not _inside(obj.position, bounds, 0.0):
         raise SceneError(source, f"{entry}.position", f"point {list(obj.position)} lies outside "
                                                       f"the bounds {_bounds_text(bounds)}")
@@ -214,12 +289,18 @@ def _check_robot_start(scene: Scene, robot: RobotConfig, source: str) -> None:
     if not low:
         return
     corners = np.stack([box.footprint() for _, box in low])
-    hits = _disc_overlaps_polygons(np.array(centre), robot.radius_m, corners)
-    if hits.any():
-        entry = low[int(np.argmax(hits))][0]
+    gaps = _disc_gaps(np.array(centre), robot.radius_m, corners)
+    nearest = int(np.argmin(gaps))
+    entry, gap = low[nearest][0], float(gaps[nearest])
+    disc = f"the robot disc (radius {robot.radius_m} m)"
+    if gap < -CLEARANCE_TOLERANCE_M:
         raise SceneError(source, "robot.start",
-                         f"start {list(centre)} lies inside an obstacle: the robot disc "
-                         f"(radius {robot.radius_m} m) overlaps {entry}")
+                         f"start {list(centre)} lies inside an obstacle: {disc} overlaps {entry}")
+    if gap < START_CLEARANCE_M - CLEARANCE_TOLERANCE_M:
+        raise SceneError(source, "robot.start",
+                         f"start {list(centre)} is too close to an obstacle: {disc} comes within "
+                         f"{START_CLEARANCE_M} m of {entry} (gap {max(gap, 0.0):.4f} m; the "
+                         f"simulator would report a collision before the robot moves)")
 
 
 def _obstacle_boxes(scene: Scene) -> list[tuple[str, Box]]:
@@ -230,9 +311,12 @@ def _obstacle_boxes(scene: Scene) -> list[tuple[str, Box]]:
     return boxes
 
 
-def _disc_overlaps_polygons(centre: np.ndarray, radius_m: float,
-                            corners: np.ndarray) -> np.ndarray:
-    """Bool ``[B]``: whether a disc overlaps (more than touches) each convex polygon.
+def _disc_gaps(centre: np.ndarray, radius_m: float, corners: np.ndarray) -> np.ndarray:
+    """Float ``[B]``: the gap between a disc and each convex polygon, metres.
+
+    The gap is the distance from the disc's edge to the polygon: positive when they are apart,
+    zero when they touch, negative when they overlap (``-radius_m`` or less when the centre lies
+    inside the polygon).
 
     Args:
         centre: the disc's centre ``[2]``, metres.
@@ -246,7 +330,7 @@ def _disc_overlaps_polygons(centre: np.ndarray, radius_m: float,
     t = np.clip(np.sum(rel * edges, axis=-1) / np.sum(edges * edges, axis=-1), 0.0, 1.0)
     nearest = corners + t[..., None] * edges
     distance = np.linalg.norm(centre - nearest, axis=-1).min(axis=1)
-    return inside | (distance < radius_m - CONTACT_TOLERANCE_M)
+    return np.where(inside, -distance, distance) - radius_m
 
 
 def _inside(point: tuple[float, float], bounds: tuple[tuple[float, float], tuple[float, float]],
@@ -285,7 +369,7 @@ class _Reader:
         if not isinstance(value, Mapping):
             raise self.fail(entry, f"must be a mapping with keys {', '.join(known)}; got "
                                    f"{_kind(value)}")
-        unknown = [str(k) for k in value if k not in known]
+        unknown = [_clip(k) if isinstance(k, str) else _show(k) for k in value if k not in known]
         if unknown:
             raise self.fail(entry, f"unknown key(s) {', '.join(unknown)}; known keys: "
                                    f"{', '.join(known)}")
@@ -305,15 +389,14 @@ class _Reader:
         return value
 
     def number(self, value: Any, entry: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(entry, f"must be a number, got {value!r}")
-        if not math.isfinite(value):
-            raise self.fail(entry, f"must be a finite number, got {value!r}")
+        rule = _number_problem(value)
+        if rule:
+            raise self.fail(entry, rule)
         return float(value)
 
     def numbers(self, value: Any, entry: str, lengths: Sequence[int], meaning: str) -> list[float]:
         if not isinstance(value, list) or len(value) not in lengths:
-            raise self.fail(entry, f"must be a list {meaning}, got {value!r}")
+            raise self.fail(entry, f"must be a list {meaning}, got {_show(value)}")
         return [self.number(v, f"{entry}[{i}]") for i, v in enumerate(value)]
 
     def point(self, value: Any, entry: str) -> tuple[float, float]:
@@ -323,7 +406,7 @@ class _Reader:
     def bounds(self, value: Any, entry: str) -> tuple[tuple[float, float], tuple[float, float]]:
         if not isinstance(value, list) or len(value) != 2:
             raise self.fail(entry, "must be [[x_min, y_min], [x_max, y_max]], got "
-                                   f"{value!r}")
+                                   f"{_show(value)}")
         return (self.point(value[0], f"{entry}[0]"), self.point(value[1], f"{entry}[1]"))
 
     def wall(self, value: Any, entry: str) -> Wall:
@@ -341,7 +424,7 @@ class _Reader:
         category = item["category"]
         if not isinstance(category, str):
             raise self.fail(f"{entry}.category", f"must be a category name (one of "
-                                                 f"{', '.join(CATEGORIES)}), got {category!r}")
+                                                 f"{', '.join(CATEGORIES)}), got {_show(category)}")
         length, width, height = self.numbers(item["size"], f"{entry}.size", (3,),
                                              "of 3 numbers [length, width, height]")
         return SceneObject(
@@ -362,8 +445,30 @@ def _kind(value: Any) -> str:
     if isinstance(value, list):
         return "a list"
     if isinstance(value, str):
-        return f"the text {value!r}"
+        return f"the text {_clip(repr(value))}"
     return f"a {type(value).__name__}"
+
+
+_SHOW_CHARS = 80
+"""Values quoted in a message are cut to this many characters."""
+
+
+def _show(value: Any) -> str:
+    """``repr(value)`` cut to :data:`_SHOW_CHARS`; an integer too long to print is described."""
+    try:
+        return _clip(repr(value))
+    except ValueError:  # an int beyond Python's digit limit for str(), possibly nested in a list
+        return f"{_kind(value)} holding an integer too long to print"
+
+
+def _digits(value: int) -> int:
+    """The number of decimal digits of ``value``, without converting it to text."""
+    digits = math.floor(abs(value).bit_length() * math.log10(2)) + 1  # exact or one too many
+    return digits - 1 if digits > 1 and abs(value) < 10 ** (digits - 1) else digits
+
+
+def _clip(text: str) -> str:
+    return text if len(text) <= _SHOW_CHARS else f"{text[:_SHOW_CHARS - 3]}..."
 
 
 # --------------------------------------------------------------------------------------------------

@@ -3,8 +3,8 @@
 The raster slices the same boxes the simulator builds (:mod:`rasls.scene.shapes`) at the lidar's
 height, so a desk's legs are occupied and the floor under its top between the legs is free. It
 also holds the semantic footprint of every object (one bit per class), the full furniture
-footprints, and the free cells reachable from the robot's start: the denominator of the coverage
-metric.
+footprints, and the free cells connected to the robot's start at the lidar height: the
+denominator of the coverage metric (:attr:`GroundTruthRaster.reachable_free`).
 
 Cell semantics: a box marks every cell its footprint overlaps (OpenCV polygon filling with a
 sub-cell fixed-point shift), so a raster never lets a ray or a path slip through a thin obstacle.
@@ -14,7 +14,6 @@ exactly on a cell border does not claim the neighbouring cell.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -24,6 +23,7 @@ import numpy as np
 from rasls.config import LidarConfig, MappingConfig, RobotConfig
 from rasls.mapping.cells import FREE, OCCUPIED
 from rasls.mapping.grid import GridGeometry
+from rasls.mapping.kernels import disc_kernel
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
 from rasls.scene.shapes import object_boxes, object_footprint, wall_box
 
@@ -47,7 +47,15 @@ class GroundTruthRaster:
             ``SEMANTIC_CLASSES[i]``.
         footprint_occupancy: bool; walls and whole furniture footprints (what a camera-informed
             costmap blocks).
-        reachable_free: bool; free cells 8-connected to the robot's start cell through free cells.
+        reachable_free: bool; the cells free at the lidar height (``free``) that are
+            8-connected to the robot's start cell through such cells (:func:`reachable_from`).
+            It is not where the robot can go: it ignores the robot's radius, so it includes the
+            strip along every wall and gaps narrower than the robot (:func:`robot_reachable` gives
+            the cells the robot's centre reaches). It is what a perfect lidar map grown from the
+            start would hold as free, the same kind of cell the belief map counts as known-free,
+            which makes it the coverage denominator: the "free cells of the ground-truth raster
+            that are reachable from the start", leaving out cells outside the walls and in
+            closed-off rooms.
         reachable_free_count: number of ``reachable_free`` cells (the coverage denominator).
         start_cell: ``(row, col)`` of the robot's start.
         lidar_height_m: the slicing height, metres above the floor.
@@ -153,12 +161,13 @@ def _shrink(cells: np.ndarray) -> np.ndarray:
     return cells - np.sign(cells - centre) * EDGE_SHRINK_CELLS
 
 
-def disc_kernel(radius_m: float, resolution_m: float) -> np.ndarray:
-    """``uint8`` structuring element: offsets whose cell-centre distance is at most ``radius_m``."""
-    reach = math.floor(radius_m / resolution_m)
-    offsets = np.arange(-reach, reach + 1)
-    dy, dx = np.meshgrid(offsets, offsets, indexing="ij")
-    return ((dx * dx + dy * dy) * resolution_m**2 <= radius_m**2 + 1e-12).astype(np.uint8)
+def _robot_disc(radius_m: float, resolution_m: float) -> np.ndarray:
+    """``uint8`` structuring element of the robot's disc on a grid of ``resolution_m`` metres.
+
+    The radius is converted to cells for :func:`rasls.mapping.kernels.disc_kernel`, the kernel the
+    planning costmap inflates with, so both mark the same offsets. Cached and read-only.
+    """
+    return disc_kernel(radius_m / resolution_m)
 
 
 def configuration_space(free: np.ndarray, grid: GridGeometry, robot_radius_m: float) -> np.ndarray:
@@ -167,7 +176,7 @@ def configuration_space(free: np.ndarray, grid: GridGeometry, robot_radius_m: fl
     The grid's border counts as an obstacle, so the robot never hangs over the mapped area.
     """
     blocked = np.pad(~free, 1, constant_values=True).astype(np.uint8)
-    inflated = cv2.dilate(blocked, disc_kernel(robot_radius_m, grid.resolution_m))
+    inflated = cv2.dilate(blocked, _robot_disc(robot_radius_m, grid.resolution_m))
     return inflated[1:-1, 1:-1] == 0
 
 
@@ -212,7 +221,7 @@ def robot_reachable(raster: GroundTruthRaster, robot_radius_m: float | None = No
 
 def swept_area(centres: np.ndarray, grid: GridGeometry, robot_radius_m: float) -> np.ndarray:
     """Bool ``H x W``: cells covered by the robot's disc at some centre of ``centres``."""
-    kernel = disc_kernel(robot_radius_m, grid.resolution_m)
+    kernel = _robot_disc(robot_radius_m, grid.resolution_m)
     return cv2.dilate(centres.astype(np.uint8), kernel) == 1
 
 
