@@ -72,6 +72,10 @@ def _at_least(values: Mapping[str, Any], key: str, least: int) -> int:
     return values[key]
 
 
+MIN_RENDER_RESOLUTION_M = 0.005
+"""Finest raster that ``render`` draws (a 100 m office is then 20 000 cells on a side)."""
+
+
 def _positive_finite(values: Mapping[str, Any], key: str) -> float:
     if not 0 < values[key] < math.inf:
         raise UsageError(f"{key}={values[key]} must be positive and finite")
@@ -96,6 +100,9 @@ def _render(values: Mapping[str, Any]) -> int:
     from rasls.scene.render import render_scene  # matplotlib loads only when drawing
 
     resolution = _positive_finite(values, "resolution_m")
+    if resolution < MIN_RENDER_RESOLUTION_M:
+        raise UsageError(f"resolution_m={resolution} is finer than {MIN_RENDER_RESOLUTION_M} m "
+                         "(a raster that fine would not fit in memory for a large office)")
     path = render_scene(load_scene(values["scene"]), values["out"], resolution_m=resolution)
     print(f"wrote {path}")
     return EXIT_OK
