@@ -11,8 +11,16 @@ import numpy as np
 from rasls.config import NavigationConfig, RobotConfig
 from rasls.mapping.grid import GridGeometry
 from rasls.navigation.follower import PathFollower
-from rasls.navigation.planner import REASON_UNREACHABLE, PlanResult, plan_path
+from rasls.navigation.planner import (
+    REASON_GOAL_BLOCKED,
+    REASON_START_BLOCKED,
+    REASON_UNREACHABLE,
+    PlanResult,
+    plan_path,
+)
 
+_RECOVERABLE = (REASON_UNREACHABLE, REASON_GOAL_BLOCKED, REASON_START_BLOCKED)
+"""Planning failures that a plan without the detected footprints may overcome."""
 _PATH_CHECK_STEP_CELLS = 0.5
 """Spacing, in cells, of the points at which the rest of a path is checked against the map."""
 
@@ -107,8 +115,8 @@ class Navigator:
     The rest of the path is checked against the map every ``replan_period_s`` of simulated time
     and replanned when newly mapped obstacles block it; a navigation fails on a collision, when no
     plan exists (unreachable goal, goal in an obstacle or outside the map), or after ``timeout_s``.
-    When the goal is unreachable only because of detected furniture footprints, the first plan
-    falls back to the lidar's obstacles alone.
+    When the goal is unreachable only because of detected furniture footprints (they close the
+    way, cover the goal or the robot), the first plan falls back to the lidar's obstacles alone.
     """
 
     def __init__(self, robot: RobotConfig, config: NavigationConfig) -> None:
@@ -140,10 +148,11 @@ class Navigator:
 
         use_detections = True
         plan = self._plan(base.blocked(), base, goal_xy)
-        if not plan.ok and plan.reason == REASON_UNREACHABLE:
+        if not plan.ok and plan.reason in _RECOVERABLE:
             # Recovery, as a costmap clearing would: the camera's footprints may close a passage
-            # the lidar sees open (a footprint estimated too large, or the robot between a table's
-            # legs); this navigation then plans on the lidar's obstacles alone.
+            # the lidar sees open, or cover the goal or the robot itself (a footprint estimated
+            # too large, or the robot between a table's legs); this navigation then plans on the
+            # lidar's obstacles alone.
             use_detections = False
             plan = self._plan(base.blocked(use_detections=False), base, goal_xy)
         if not plan.ok:
