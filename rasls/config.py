@@ -18,36 +18,37 @@ class ConfigError(ValueError):
     """A configuration value is missing, of the wrong kind, or out of range."""
 
 
-def _require(cond: bool, owner: str, name: str, rule: str, value: Any) -> None:
+def require(cond: bool, owner: str, name: str, rule: str, value: Any) -> None:
+    """Raise :class:`ConfigError` ``"<owner>.<name> = <value>: <rule>"`` unless ``cond``."""
     if not cond:
         raise ConfigError(f"{owner}.{name} = {value!r}: {rule}")
 
 
-def _is_number(value: Any) -> bool:
+def is_finite_number(value: Any) -> bool:
     """A finite int or float (a bool is not a number here)."""
     return (isinstance(value, (int, float)) and not isinstance(value, bool)
             and math.isfinite(value))
 
 
-def _positive(obj: Any, *names: str) -> None:
+def require_positive(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        _require(_is_number(value) and value > 0, type(obj).__name__, name,
-                 "must be a finite positive number", value)
+        require(is_finite_number(value) and value > 0, type(obj).__name__, name,
+                "must be a finite positive number", value)
 
 
-def _non_negative(obj: Any, *names: str) -> None:
+def require_non_negative(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        _require(_is_number(value) and value >= 0, type(obj).__name__, name,
-                 "must be a finite non-negative number", value)
+        require(is_finite_number(value) and value >= 0, type(obj).__name__, name,
+                "must be a finite non-negative number", value)
 
 
-def _unit_interval(obj: Any, *names: str) -> None:
+def require_unit_interval(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        _require(_is_number(value) and 0 <= value <= 1, type(obj).__name__, name,
-                 "must lie in [0, 1]", value)
+        require(is_finite_number(value) and 0 <= value <= 1, type(obj).__name__, name,
+                "must lie in [0, 1]", value)
 
 
 @dataclass(frozen=True)
@@ -64,8 +65,8 @@ class RobotConfig:
     """Simulated time between two velocity commands (one control tick)."""
 
     def __post_init__(self) -> None:
-        _positive(self, "radius_m", "body_height_m", "max_linear_speed_mps",
-                  "max_angular_speed_radps", "control_period_s")
+        require_positive(self, "radius_m", "body_height_m", "max_linear_speed_mps",
+                         "max_angular_speed_radps", "control_period_s")
 
 
 @dataclass(frozen=True)
@@ -81,12 +82,12 @@ class LidarConfig:
     """Scans per simulated second while driving."""
 
     def __post_init__(self) -> None:
-        _require(isinstance(self.num_beams, int) and self.num_beams >= 4, "LidarConfig",
-                 "num_beams", "must be an integer >= 4", self.num_beams)
-        _positive(self, "max_range_m", "mount_height_m", "rate_hz")
-        _non_negative(self, "min_range_m", "range_noise_std_m")
-        _require(self.min_range_m < self.max_range_m, "LidarConfig", "min_range_m",
-                 "must be below max_range_m", self.min_range_m)
+        require(isinstance(self.num_beams, int) and self.num_beams >= 4, "LidarConfig",
+                "num_beams", "must be an integer >= 4", self.num_beams)
+        require_positive(self, "max_range_m", "mount_height_m", "rate_hz")
+        require_non_negative(self, "min_range_m", "range_noise_std_m")
+        require(self.min_range_m < self.max_range_m, "LidarConfig", "min_range_m",
+                "must be below max_range_m", self.min_range_m)
 
 
 @dataclass(frozen=True)
@@ -110,13 +111,13 @@ class CameraConfig:
     def __post_init__(self) -> None:
         for name in ("width_px", "height_px"):
             value = getattr(self, name)
-            _require(isinstance(value, int) and 8 <= value <= 1024, "CameraConfig", name,
-                     "must be an integer in [8, 1024]", value)
-        _require(0 < self.horizontal_fov_deg < 180, "CameraConfig", "horizontal_fov_deg",
-                 "must lie in (0, 180)", self.horizontal_fov_deg)
-        _positive(self, "near_m", "far_m", "mount_height_m", "rate_hz")
-        _require(self.near_m < self.far_m, "CameraConfig", "near_m", "must be below far_m",
-                 self.near_m)
+            require(isinstance(value, int) and 8 <= value <= 1024, "CameraConfig", name,
+                    "must be an integer in [8, 1024]", value)
+        require(0 < self.horizontal_fov_deg < 180, "CameraConfig", "horizontal_fov_deg",
+                "must lie in (0, 180)", self.horizontal_fov_deg)
+        require_positive(self, "near_m", "far_m", "mount_height_m", "rate_hz")
+        require(self.near_m < self.far_m, "CameraConfig", "near_m", "must be below far_m",
+                self.near_m)
 
     @property
     def vertical_fov_deg(self) -> float:
@@ -157,18 +158,18 @@ class DetectorConfig:
     def __post_init__(self) -> None:
         for name in ("min_pixels", "footprint_points"):
             value = getattr(self, name)
-            _require(isinstance(value, int) and value >= 1, "DetectorConfig", name,
-                     "must be an integer >= 1", value)
-        _positive(self, "max_depth_m")
-        _unit_interval(self, "miss_rate", "confidence", "false_detection_min_confidence")
-        _non_negative(self, "false_detection_rate", "box_jitter_px", "depth_jitter_m")
-        _require(self.false_detection_min_confidence <= self.confidence, "DetectorConfig",
-                 "false_detection_min_confidence", "must not exceed confidence",
-                 self.false_detection_min_confidence)
-        _require(len(self.class_depth_prior_m) >= 1
-                 and all(_is_number(v) and v > 0 for v in self.class_depth_prior_m),
-                 "DetectorConfig", "class_depth_prior_m",
-                 "must be positive lengths, one per semantic class", self.class_depth_prior_m)
+            require(isinstance(value, int) and value >= 1, "DetectorConfig", name,
+                    "must be an integer >= 1", value)
+        require_positive(self, "max_depth_m")
+        require_unit_interval(self, "miss_rate", "confidence", "false_detection_min_confidence")
+        require_non_negative(self, "false_detection_rate", "box_jitter_px", "depth_jitter_m")
+        require(self.false_detection_min_confidence <= self.confidence, "DetectorConfig",
+                "false_detection_min_confidence", "must not exceed confidence",
+                self.false_detection_min_confidence)
+        require(len(self.class_depth_prior_m) >= 1
+                and all(is_finite_number(v) and v > 0 for v in self.class_depth_prior_m),
+                "DetectorConfig", "class_depth_prior_m",
+                "must be positive lengths, one per semantic class", self.class_depth_prior_m)
 
 
 @dataclass(frozen=True)
@@ -192,22 +193,22 @@ class MappingConfig:
     scene of a training set gives observations of one shape. A larger scene is refused."""
 
     def __post_init__(self) -> None:
-        _positive(self, "resolution_m", "log_odds_hit", "log_odds_max")
-        _require(self.log_odds_miss < 0, "MappingConfig", "log_odds_miss", "must be negative",
-                 self.log_odds_miss)
-        _require(self.log_odds_min < 0, "MappingConfig", "log_odds_min", "must be negative",
-                 self.log_odds_min)
-        _require(self.log_odds_min <= self.free_threshold < 0, "MappingConfig",
-                 "free_threshold", "must lie in [log_odds_min, 0)", self.free_threshold)
-        _require(0 < self.occupied_threshold <= self.log_odds_max, "MappingConfig",
-                 "occupied_threshold", "must lie in (0, log_odds_max]", self.occupied_threshold)
-        _require(isinstance(self.semantic_min_observations, int)
-                 and 1 <= self.semantic_min_observations <= 255, "MappingConfig",
-                 "semantic_min_observations", "must be an integer in [1, 255]",
-                 self.semantic_min_observations)
-        _require(len(self.map_size_m) == 2 and all(v > 0 for v in self.map_size_m),
-                 "MappingConfig", "map_size_m", "must be two positive lengths (x, y)",
-                 self.map_size_m)
+        require_positive(self, "resolution_m", "log_odds_hit", "log_odds_max")
+        require(self.log_odds_miss < 0, "MappingConfig", "log_odds_miss", "must be negative",
+                self.log_odds_miss)
+        require(self.log_odds_min < 0, "MappingConfig", "log_odds_min", "must be negative",
+                self.log_odds_min)
+        require(self.log_odds_min <= self.free_threshold < 0, "MappingConfig",
+                "free_threshold", "must lie in [log_odds_min, 0)", self.free_threshold)
+        require(0 < self.occupied_threshold <= self.log_odds_max, "MappingConfig",
+                "occupied_threshold", "must lie in (0, log_odds_max]", self.occupied_threshold)
+        require(isinstance(self.semantic_min_observations, int)
+                and 1 <= self.semantic_min_observations <= 255, "MappingConfig",
+                "semantic_min_observations", "must be an integer in [1, 255]",
+                self.semantic_min_observations)
+        require(len(self.map_size_m) == 2 and all(v > 0 for v in self.map_size_m),
+                "MappingConfig", "map_size_m", "must be two positive lengths (x, y)",
+                self.map_size_m)
 
 
 @dataclass(frozen=True)
@@ -257,16 +258,16 @@ class NavigationConfig:
     pure pursuit)."""
 
     def __post_init__(self) -> None:
-        _non_negative(self, "inflation_margin_m", "goal_snap_radius_m", "start_snap_radius_m",
-                      "clearance_weight", "slowdown_distance_m", "max_corner_cut_m",
-                      "shortcut_slack_cells")
-        _positive(self, "goal_tolerance_m", "lookahead_m", "heading_tolerance_rad",
-                  "replan_period_s", "timeout_s", "clearance_falloff_m", "turn_gain_per_s")
-        _require(0 < self.turn_resume_fraction <= 1, "NavigationConfig", "turn_resume_fraction",
-                 "must lie in (0, 1]", self.turn_resume_fraction)
-        _require(isinstance(self.unknown_gap_cells, int) and self.unknown_gap_cells >= 0,
-                 "NavigationConfig", "unknown_gap_cells", "must be an integer >= 0",
-                 self.unknown_gap_cells)
+        require_non_negative(self, "inflation_margin_m", "goal_snap_radius_m",
+                             "start_snap_radius_m", "clearance_weight", "slowdown_distance_m",
+                             "max_corner_cut_m", "shortcut_slack_cells")
+        require_positive(self, "goal_tolerance_m", "lookahead_m", "heading_tolerance_rad",
+                         "replan_period_s", "timeout_s", "clearance_falloff_m", "turn_gain_per_s")
+        require(0 < self.turn_resume_fraction <= 1, "NavigationConfig", "turn_resume_fraction",
+                "must lie in (0, 1]", self.turn_resume_fraction)
+        require(isinstance(self.unknown_gap_cells, int) and self.unknown_gap_cells >= 0,
+                "NavigationConfig", "unknown_gap_cells", "must be an integer >= 0",
+                self.unknown_gap_cells)
 
 
 @dataclass(frozen=True)
@@ -281,15 +282,15 @@ class EpisodeConfig:
     """With several scenes, the environment moves to the next one after this many episodes."""
 
     def __post_init__(self) -> None:
-        _require(isinstance(self.max_decision_steps, int) and self.max_decision_steps >= 1,
-                 "EpisodeConfig", "max_decision_steps", "must be an integer >= 1",
-                 self.max_decision_steps)
-        _require(0 < self.success_coverage <= 1, "EpisodeConfig", "success_coverage",
-                 "must lie in (0, 1]", self.success_coverage)
+        require(isinstance(self.max_decision_steps, int) and self.max_decision_steps >= 1,
+                "EpisodeConfig", "max_decision_steps", "must be an integer >= 1",
+                self.max_decision_steps)
+        require(0 < self.success_coverage <= 1, "EpisodeConfig", "success_coverage",
+                "must lie in (0, 1]", self.success_coverage)
         for name in ("crash_after_failures", "episodes_per_scene"):
             value = getattr(self, name)
-            _require(isinstance(value, int) and value >= 1, "EpisodeConfig", name,
-                     "must be an integer >= 1", value)
+            require(isinstance(value, int) and value >= 1, "EpisodeConfig", name,
+                    "must be an integer >= 1", value)
 
 
 @dataclass(frozen=True)

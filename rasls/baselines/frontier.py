@@ -21,7 +21,7 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
-from rasls.config import ConfigError, NavigationConfig, RobotConfig
+from rasls.config import NavigationConfig, RobotConfig, require, require_non_negative
 from rasls.mapping.cells import FREE
 from rasls.mapping.frontiers import FrontierCluster, frontier_clusters
 from rasls.mapping.grid import GridGeometry
@@ -43,12 +43,11 @@ class FrontierConfig:
     """A goal that revealed less known area than this is treated as no progress."""
 
     def __post_init__(self) -> None:
-        for name in ("distance_weight", "size_weight", "blacklist_radius_m", "min_progress_m2"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"FrontierConfig.{name} = {getattr(self, name)!r}: must be >= 0")
-        if not isinstance(self.min_frontier_cells, int) or self.min_frontier_cells < 1:
-            raise ConfigError(f"FrontierConfig.min_frontier_cells = {self.min_frontier_cells!r}: "
-                              "must be an integer >= 1")
+        require_non_negative(self, "distance_weight", "size_weight", "blacklist_radius_m",
+                             "min_progress_m2")
+        require(isinstance(self.min_frontier_cells, int) and self.min_frontier_cells >= 1,
+                "FrontierConfig", "min_frontier_cells", "must be an integer >= 1",
+                self.min_frontier_cells)
 
 
 class NearestFrontierPlanner:

@@ -37,6 +37,30 @@ _MARK_MISS = 1
 _MARK_HIT = 2
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _walk_start(gx0: float, gy0: float, gx1: float, gy1: float, c: int, r: int, c_end: int,
+                r_end: int) -> tuple[int, int, float, float, float, float]:
+    """Amanatides-Woo set-up of a walk from cell ``(r, c)`` towards ``(r_end, c_end)``: the steps
+    and, per axis, the segment parameter per cell and to the first cell boundary."""
+    dx = gx1 - gx0
+    dy = gy1 - gy0
+    step_c = 1 if c_end > c else -1
+    step_r = 1 if r_end > r else -1
+    if dx != 0.0:
+        t_delta_x = abs(1.0 / dx)
+        t_max_x = ((c + 1.0 - gx0) if dx > 0 else (gx0 - c)) * t_delta_x
+    else:
+        t_delta_x = np.inf
+        t_max_x = np.inf
+    if dy != 0.0:
+        t_delta_y = abs(1.0 / dy)
+        t_max_y = ((r + 1.0 - gy0) if dy > 0 else (gy0 - r)) * t_delta_y
+    else:
+        t_delta_y = np.inf
+        t_max_y = np.inf
+    return step_c, step_r, t_delta_x, t_max_x, t_delta_y, t_max_y
+
+
 @numba.njit(cache=True, nogil=True)
 def traverse_cells(gx0: float, gy0: float, gx1: float, gy1: float, out: np.ndarray) -> int:
     """Cells crossed by a segment, in order; coordinates in *cell units* (``x / res``, ``y / res``).
@@ -58,22 +82,8 @@ def traverse_cells(gx0: float, gy0: float, gx1: float, gy1: float, out: np.ndarr
     n = nx + ny + 1
     if n > out.shape[0]:
         return -1
-    dx = gx1 - gx0
-    dy = gy1 - gy0
-    step_c = 1 if c_end > c else -1
-    step_r = 1 if r_end > r else -1
-    if dx != 0.0:
-        t_delta_x = abs(1.0 / dx)
-        t_max_x = ((c + 1.0 - gx0) if dx > 0 else (gx0 - c)) * t_delta_x
-    else:
-        t_delta_x = np.inf
-        t_max_x = np.inf
-    if dy != 0.0:
-        t_delta_y = abs(1.0 / dy)
-        t_max_y = ((r + 1.0 - gy0) if dy > 0 else (gy0 - r)) * t_delta_y
-    else:
-        t_delta_y = np.inf
-        t_max_y = np.inf
+    step_c, step_r, t_delta_x, t_max_x, t_delta_y, t_max_y = _walk_start(gx0, gy0, gx1, gy1,
+                                                                          c, r, c_end, r_end)
     out[0, 0] = r
     out[0, 1] = c
     k = 1
@@ -152,20 +162,8 @@ def _insert_scan_kernel(
         r_end = math.floor(gy1)
         nx = abs(c_end - c0)
         ny = abs(r_end - r0)
-        step_c = 1 if c_end > c0 else -1
-        step_r = 1 if r_end > r0 else -1
-        if dx != 0.0:
-            t_delta_x = abs(1.0 / dx)
-            t_max_x = ((c0 + 1.0 - gx0) if dx > 0 else (gx0 - c0)) * t_delta_x
-        else:
-            t_delta_x = np.inf
-            t_max_x = np.inf
-        if dy != 0.0:
-            t_delta_y = abs(1.0 / dy)
-            t_max_y = ((r0 + 1.0 - gy0) if dy > 0 else (gy0 - r0)) * t_delta_y
-        else:
-            t_delta_y = np.inf
-            t_max_y = np.inf
+        step_c, step_r, t_delta_x, t_max_x, t_delta_y, t_max_y = _walk_start(
+            gx0, gy0, gx1, gy1, c0, r0, c_end, r_end)
         rr = r0 - r_lo
         cc = c0 - c_lo
         while nx > 0 or ny > 0:

@@ -31,7 +31,7 @@ from itertools import pairwise
 import cv2
 import numpy as np
 
-from rasls.config import ConfigError, LidarConfig, MappingConfig, RobotConfig
+from rasls.config import ConfigError, LidarConfig, MappingConfig, RobotConfig, is_finite_number
 from rasls.mapping.grid import GridGeometry
 from rasls.scene.loader import check_scene
 from rasls.scene.model import OBSTACLE, RobotStart, Scene, SceneObject, Wall
@@ -192,14 +192,14 @@ def _validate(cfg: OfficeGeneratorConfig) -> None:
                 raise _fail(f.name, value, "must be non-negative weights, one per room function "
                                            f"{ROOM_FUNCTIONS}, not all zero")
         elif f.name.endswith("_probability"):
-            if not (_is_number(value) and 0 <= value <= 1):
+            if not (is_finite_number(value) and 0 <= value <= 1):
                 raise _fail(f.name, value, "must lie in [0, 1]")
         elif isinstance(f.default, tuple):
             _validate_tuple(f.name, value, integral=isinstance(f.default[0], int))
         elif isinstance(f.default, int):
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
                 raise _fail(f.name, value, "must be an integer >= 1")
-        elif not (_is_number(value) and value > 0):
+        elif not (is_finite_number(value) and value > 0):
             raise _fail(f.name, value, "must be a positive number")
     _validate_relations(cfg)
 
@@ -209,10 +209,11 @@ def _validate_tuple(name: str, value: object, integral: bool) -> None:
     if not isinstance(value, (tuple, list)):
         raise _fail(name, value, "must be a tuple")
     if name.endswith("_size_m"):
-        if len(value) != 3 or not all(_is_number(v) and v > 0 for v in value):
+        if len(value) != 3 or not all(is_finite_number(v) and v > 0 for v in value):
             raise _fail(name, value, "must be three positive numbers (length, width, height)")
         return
-    if len(value) != 2 or not all(_is_number(v) and v >= 0 for v in value) or value[0] > value[1]:
+    if (len(value) != 2 or not all(is_finite_number(v) and v >= 0 for v in value)
+            or value[0] > value[1]):
         raise _fail(name, value, "must be a range (low, high) of non-negative numbers, low <= high")
     if integral and not all(isinstance(v, int) for v in value):
         raise _fail(name, value, "must be a range of integers")
@@ -250,10 +251,6 @@ def _validate_relations(cfg: OfficeGeneratorConfig) -> None:
     if cfg.breakfast_chair_offset_m[0] < cfg.breakfast_chair_size_m[0] / 2:
         raise _fail("breakfast_chair_offset_m", cfg.breakfast_chair_offset_m,
                     "must keep the chair clear of the table (at least half its length)")
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 GENERATOR_PRESETS: dict[str, OfficeGeneratorConfig] = {
