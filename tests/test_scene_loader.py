@@ -384,10 +384,13 @@ _object = st.builds(
 )
 
 
+_scene_name = st.text(min_size=1, max_size=12).filter(lambda s: s.strip() and s.isprintable())
+
+
 @settings(max_examples=40, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(walls=st.lists(_wall, max_size=5), objects=st.lists(_object, max_size=6),
-       yaw=st.floats(-math.pi, math.pi), name=st.text(min_size=1, max_size=12).filter(str.strip))
+       yaw=st.floats(-math.pi, math.pi), name=_scene_name)
 def test_round_trip_property(tmp_path: Path, walls: list[Wall], objects: list[SceneObject],
                              yaw: float, name: str) -> None:
     # Everything stands in the right half (x >= 5 m, at most 1.42 m from its centre); the robot
@@ -396,3 +399,11 @@ def test_round_trip_property(tmp_path: Path, walls: list[Wall], objects: list[Sc
     scene = Scene(name, ((0.0, 0.0), (10.0, 10.0)), tuple(walls), tuple(objects),
                   RobotStart(1.0, 1.0, yaw))
     assert load_scene(save_scene(scene, tmp_path / "round_trip.yaml")) == scene
+
+
+def test_name_with_a_line_break_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "nel.yaml"
+    path.write_text('format: rasls-scene/1\nname: "a\\x85b"\nbounds: [[0, 0], [4, 3]]\n'
+                    "robot: {start: [1, 1, 0]}\n")
+    with pytest.raises(SceneError, match=r"nel.yaml: name: must hold printable characters"):
+        load_scene(path)

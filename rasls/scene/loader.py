@@ -149,6 +149,9 @@ def scene_from_dict(data: Any, source: str = "<scene>", path: Path | None = None
     name = top["name"]
     if not isinstance(name, str) or not name.strip():
         raise SceneError(source, "name", f"must be a non-empty string, got {_show(name)}")
+    if not name.isprintable():
+        raise SceneError(source, "name", f"must hold printable characters only (no line breaks "
+                                         f"or control characters), got {name!r}")
     bounds = reader.bounds(top["bounds"], "bounds")
     walls = tuple(
         reader.wall(item, f"walls[{i}]") for i, item in enumerate(reader.sequence(top, "walls"))
