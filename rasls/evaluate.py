@@ -35,7 +35,6 @@ from rasls.baselines.random_waypoint import RandomWaypointPlanner
 from rasls.cli import UsageError, parse_key_values
 from rasls.config import WorldConfig
 from rasls.env.gym import resolve_scenes
-from rasls.env.render import render_episode
 from rasls.env.simulation import map_grid_for
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.navigation.navigator import NavigationStatus
@@ -94,8 +93,6 @@ def run_episode(env: RASLSEnv, planner: Planner, method: str, episode: int,
     sim = env.sim
     assert sim is not None
     coverage = [float(td["coverage"])]
-    decisions = [sim.true_pose[:2].copy()]
-    trajectory = [sim.true_pose[None, :2].copy()]
     planning_s: list[float] = []
     collisions = 0
     crashed = False
@@ -107,9 +104,6 @@ def run_episode(env: RASLSEnv, planner: Planner, method: str, episode: int,
         planning_s.append(time.perf_counter() - start)
         td = env.step(td)
         nxt = td["next"]
-        nav = env.last_navigation
-        if nav is not None and len(nav.trajectory):
-            trajectory.append(nav.trajectory[:, :2])
         collisions += int(nxt["nav_status"].item() == NavigationStatus.COLLISION)
         coverage.append(float(nxt["coverage"]))
         if coverage[-1] >= success_coverage and math.isnan(success_time):
@@ -117,7 +111,6 @@ def run_episode(env: RASLSEnv, planner: Planner, method: str, episode: int,
         if bool(nxt["done"].item()):
             crashed = bool(nxt["terminated"].item()) and coverage[-1] < success_coverage
             break
-        decisions.append(sim.true_pose[:2].copy())
         td = step_mdp(td)
     success = coverage[-1] >= success_coverage and not crashed
     return EpisodeRecord(
@@ -126,8 +119,8 @@ def run_episode(env: RASLSEnv, planner: Planner, method: str, episode: int,
         exploration_time_s=success_time if success else sim.time_s,
         path_length_m=sim.path_length_m, collisions=collisions,
         planning_ms_per_decision=1e3 * float(np.mean(planning_s)),
-        coverage_per_step=coverage, trajectory_xy=np.concatenate(trajectory),
-        decision_xy=np.array(decisions),
+        coverage_per_step=coverage, trajectory_xy=env.episode_trajectory_xy,
+        decision_xy=env.decision_points_xy[:-1],
     )
 
 
@@ -229,11 +222,8 @@ def evaluate(scenes: list[Scene], methods: list[str], episodes: int, seed: int, 
                         bar.set_postfix(method=method,
                                         success=f"{np.mean([r.success for r in records]):.2f}")
                         if scene is scenes[0] and episode == 0:
-                            sim = env.sim
-                            render_episode(sim.belief(), sim.semantic.bits, sim.grid,
-                                           record.trajectory_xy, record.decision_xy,
-                                           out / f"trajectory_{method}.png",
-                                           f"{method} on {scene.name}, episode 0")
+                            env.render_episode(out / f"trajectory_{method}.png",
+                                               f"{method} on {scene.name}, episode 0")
                 finally:
                     env.close()
     summary = summarise(records, config.episode.max_decision_steps)

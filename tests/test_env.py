@@ -16,7 +16,6 @@ from torchrl.envs.utils import check_env_specs
 from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.config import ConfigError, EpisodeConfig, LidarConfig, WorldConfig, from_mapping
 from rasls.env import GYM_ID, RASLSEnv
-from rasls.env.render import render_episode
 from rasls.mapping import FREE, OCCUPIED, UNKNOWN
 from rasls.navigation.navigator import NavigationStatus
 from rasls.scene.embedded import load_embedded
@@ -209,9 +208,12 @@ def test_frontier_baseline_explores_a_small_validation_scene():
 def test_episode_renders_to_png(room_env, tmp_path):
     room_env.set_seed(0)
     rollout = room_env.rollout(2, NearestFrontierPlanner(room_env.grid))
-    sim = room_env.sim
-    out = render_episode(sim.belief(), sim.semantic.bits, sim.grid,
-                         room_env.last_navigation.trajectory[:, :2],
-                         rollout["next", "pose"][:, :2].numpy(), tmp_path / "episode.png")
+    decisions = room_env.decision_points_xy
+    assert decisions.shape == (rollout.shape[0] + 1, 2)
+    np.testing.assert_allclose(decisions[1:], rollout["next", "pose"][:, :2].numpy(), atol=1e-5)
+    trajectory = room_env.episode_trajectory_xy
+    driven = np.linalg.norm(np.diff(trajectory, axis=0), axis=1).sum()
+    assert driven == pytest.approx(float(rollout[-1]["next", "episode_travel_m"]), rel=1e-5)
+    out = room_env.render_episode(tmp_path / "episode.png")
     assert out.stat().st_size > 10_000
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

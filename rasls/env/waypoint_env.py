@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -11,6 +12,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from rasls.config import WorldConfig
+from rasls.env.render import render_episode
 from rasls.env.simulation import OfficeSimulation, map_grid_for
 from rasls.mapping.cells import FREE, OCCUPIED
 from rasls.navigation.navigator import NavigationResult, NavigationStatus, Navigator
@@ -185,6 +187,8 @@ class RASLSEnv(EnvBase):
         self._steps = 0
         self._consecutive_failures = 0
         self.last_navigation = None
+        self._trajectory = [sim.true_pose[None, :2]]
+        self._decisions = [sim.true_pose[:2]]
         self._belief = sim.belief()
         out = self._observation(sim, None, self._belief)
         out.update(done=torch.tensor([False]), terminated=torch.tensor([False]),
@@ -202,6 +206,8 @@ class RASLSEnv(EnvBase):
         free_before = int(np.count_nonzero(self._belief == FREE))
         nav = self.navigator.navigate(sim, goal)
         self.last_navigation = nav
+        self._trajectory.append(nav.trajectory[1:, :2])
+        self._decisions.append(sim.true_pose[:2])
         self._steps += 1
         self._consecutive_failures = 0 if nav.reached else self._consecutive_failures + 1
         belief = sim.belief()
@@ -220,6 +226,26 @@ class RASLSEnv(EnvBase):
             truncated=torch.tensor([truncated]),
         )
         return TensorDict(out, batch_size=self.batch_size, device=self.device)
+
+    @property
+    def episode_trajectory_xy(self) -> np.ndarray:
+        """``[T, 2]`` true positions (metres) driven since the last reset."""
+        return np.concatenate(self._trajectory)
+
+    @property
+    def decision_points_xy(self) -> np.ndarray:
+        """``[D, 2]`` true positions (metres) at the reset and after each decision step."""
+        return np.array(self._decisions)
+
+    def render_episode(self, out_png: str | Path, title: str = "") -> Path:
+        """Draw the episode so far (belief, detected objects, trajectory, decision points) to a
+        PNG and return its path; for debugging and reports."""
+        if self.sim is None:
+            raise RuntimeError("RASLSEnv: reset() must be called before render_episode()")
+        sim = self.sim
+        return render_episode(sim.belief(), sim.semantic.bits, sim.grid,
+                              self.episode_trajectory_xy, self.decision_points_xy, out_png,
+                              title or f"{self.scene.name}, {self._steps} decision steps")
 
     def close(self, *, raise_if_closed: bool = True) -> None:
         if self.sim is not None:
