@@ -1,0 +1,175 @@
+"""Travel and collision penalties of the paper, and an ARiADNE-style frontier reward.
+
+- :class:`TravelPenalty` — ``r_a = -B(p_1, ..., p_i)``: minus the distance travelled *since the
+  episode began* (not during the step), so the penalty grows with every step, as the paper says
+  ("with the growth of iteration steps, the penalty term will become larger").
+- :class:`CollisionPenalty` — ``r_c``: a fixed penalty (``-20`` in the paper) on a step whose
+  navigation failed (collision or unreachable goal).
+- :class:`FrontierCountReward` — the frontier-count reward of ARiADNE-like explorers, for
+  baselines and ablations: the number of frontier cells of the belief at ``t`` that are no longer
+  frontier cells at ``t+1``, scaled.
+
+Each writes its term under ``("reward_terms", <name>)`` and adds it into ``"reward"``
+(see :class:`~.reward_term.RewardTermTransform`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from tensordict.utils import NestedKey
+
+from rasls.mapping.frontiers import frontier_mask
+
+from .keys import BELIEF, REWARD
+from .reward_term import RewardTermTransform
+
+TRAVEL_TERM = "travel"
+COLLISION_TERM = "collision"
+FRONTIER_TERM = "frontier"
+EPISODE_TRAVEL_KEY = "episode_travel_m"
+"""The environment's ``float32 [1]`` distance driven since the episode began, metres."""
+NAV_FAILED_KEY = "nav_failed"
+"""The environment's ``bool [1]``: this step's navigation did not reach its waypoint."""
+PAPER_COLLISION_PENALTY = -20.0
+"""``r_c`` of the paper."""
+
+
+def _finite(name: str, owner: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{owner}: {name!r} must be finite, got {value}")
+    return value
+
+
+class TravelPenalty(RewardTermTransform):
+    """``r_a = -scale * (distance travelled since the episode began)``.
+
+    Reads the cumulative travel at ``t+1`` (``"episode_travel_m"`` by default, metres), writes
+    ``("reward_terms", "travel")`` and adds it into ``"reward"``. The paper's
+    ``r_a = -B(p_1, ..., p_i)`` is the length of the whole path so far, so the penalty of a step
+    grows as the episode goes on; pass a per-step distance key (``"travel_m"``) for the
+    step-length reading instead.
+
+    Args:
+        scale: penalty per metre (default 1.0; must be finite).
+        in_key: the travelled-distance entry read at ``t+1``.
+        reward_key: the reward entry the term is added into.
+
+    Example:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> t1 = TensorDict({"episode_travel_m": torch.tensor([2.5]),
+        ...                  "reward": torch.tensor([1.0])}, [])
+        >>> out = TravelPenalty(scale=0.1)._step(TensorDict({}, []), t1)
+        >>> round(out["reward_terms", "travel"].item(), 6), round(out["reward"].item(), 6)
+        (-0.25, 0.75)
+    """
+
+    def __init__(self, scale: float = 1.0, in_key: NestedKey = EPISODE_TRAVEL_KEY, *,
+                 reward_key: NestedKey = REWARD) -> None:
+        self.scale = _finite("scale", type(self).__name__, scale)
+        super().__init__(TRAVEL_TERM, in_keys=[in_key], reward_key=reward_key)
+
+    def _term(self, tensordict: TensorDictBase,
+              next_tensordict: TensorDictBase) -> torch.Tensor:
+        travel = self._read(next_tensordict, self.in_keys[0], "t+1")
+        return -self.scale * travel.to(torch.float32)
+
+
+class CollisionPenalty(RewardTermTransform):
+    """``r_c = penalty`` on a step whose navigation failed, else 0.
+
+    Reads a ``bool [1]`` flag at ``t+1`` (``"nav_failed"`` by default: collision or unreachable
+    goal; ``"collision"`` for collisions only), writes ``("reward_terms", "collision")`` and adds
+    it into ``"reward"``.
+
+    Args:
+        penalty: the value on a failed step (default ``-20.0``, the paper's; must be finite).
+        in_key: the failure flag read at ``t+1``.
+        reward_key: the reward entry the term is added into.
+
+    Example:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> t1 = TensorDict({"nav_failed": torch.tensor([True]), "reward": torch.tensor([1.0])}, [])
+        >>> out = CollisionPenalty()._step(TensorDict({}, []), t1)
+        >>> out["reward_terms", "collision"].item(), out["reward"].item()
+        (-20.0, -19.0)
+    """
+
+    def __init__(self, penalty: float = PAPER_COLLISION_PENALTY,
+                 in_key: NestedKey = NAV_FAILED_KEY, *, reward_key: NestedKey = REWARD) -> None:
+        self.penalty = _finite("penalty", type(self).__name__, penalty)
+        super().__init__(COLLISION_TERM, in_keys=[in_key], reward_key=reward_key)
+
+    def _term(self, tensordict: TensorDictBase,
+              next_tensordict: TensorDictBase) -> torch.Tensor:
+        failed = self._read(next_tensordict, self.in_keys[0], "t+1").to(torch.bool)
+        return failed.to(torch.float32) * self.penalty
+
+
+def removed_frontier_count(before: np.ndarray, after: np.ndarray) -> int:
+    """Number of frontier cells of ``before`` that are not frontier cells of ``after``.
+
+    A frontier cell is a FREE cell with an UNKNOWN 4-neighbour
+    (:func:`rasls.mapping.frontiers.frontier_mask`).
+
+    Example:
+        >>> import numpy as np
+        >>> before = np.array([[1, 1, 0, 0]], dtype=np.uint8)   # one frontier cell, (0, 1)
+        >>> after = np.array([[1, 1, 1, 0]], dtype=np.uint8)    # it moved to (0, 2)
+        >>> removed_frontier_count(before, after)
+        1
+    """
+    before, after = np.asarray(before), np.asarray(after)
+    if before.shape != after.shape or before.ndim != 2:
+        raise ValueError("removed_frontier_count: 'before' and 'after' must be 2-D maps of the "
+                         f"same shape, got {before.shape} and {after.shape}")
+    return int(np.count_nonzero(frontier_mask(before) & ~frontier_mask(after)))
+
+
+class FrontierCountReward(RewardTermTransform):
+    """``scale * (frontier cells of the belief at t that are gone at t+1)``, ARiADNE-style.
+
+    Reads the belief (``uint8 [*batch, H, W]``) at ``t`` and ``t+1``, writes
+    ``("reward_terms", "frontier")`` and adds it into ``"reward"``. A frontier cell is a FREE cell
+    with an UNKNOWN 4-neighbour. A reward for the paper's comparison baselines and ablations; the
+    paper itself replaces it by the filtered new area (:class:`~.diffmap.DifferentialMapReward`).
+
+    Args:
+        scale: reward per removed frontier cell (default 1.0; must be finite).
+        in_key: the belief entry.
+        reward_key: the reward entry the term is added into.
+
+    Example:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> t = TensorDict({"belief": torch.tensor([[1, 1, 0, 0]], dtype=torch.uint8)}, [])
+        >>> t1 = TensorDict({"belief": torch.tensor([[1, 1, 1, 1]], dtype=torch.uint8),
+        ...                  "reward": torch.tensor([0.0])}, [])
+        >>> FrontierCountReward(scale=0.5)._step(t, t1)["reward_terms", "frontier"].item()
+        0.5
+    """
+
+    def __init__(self, scale: float = 1.0, in_key: NestedKey = BELIEF, *,
+                 reward_key: NestedKey = REWARD) -> None:
+        self.scale = _finite("scale", type(self).__name__, scale)
+        super().__init__(FRONTIER_TERM, in_keys=[in_key], reward_key=reward_key)
+
+    def _term(self, tensordict: TensorDictBase,
+              next_tensordict: TensorDictBase) -> torch.Tensor:
+        before = self._read(tensordict, self.in_keys[0], "t")
+        after = self._read(next_tensordict, self.in_keys[0], "t+1")
+        if before.shape != after.shape or before.ndim < 2:
+            raise ValueError(f"{type(self).__name__}: {self.in_keys[0]!r} must be [*batch, H, W] "
+                             f"maps of one shape, got {tuple(before.shape)} at t and "
+                             f"{tuple(after.shape)} at t+1")
+        batch = before.shape[:-2]
+        b0 = before.detach().cpu().numpy().reshape(-1, *before.shape[-2:])
+        b1 = after.detach().cpu().numpy().reshape(-1, *after.shape[-2:])
+        counts = [removed_frontier_count(x, y) for x, y in zip(b0, b1, strict=True)]
+        return torch.tensor(counts, dtype=torch.float32).reshape(*batch, 1) * self.scale
