@@ -26,13 +26,12 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 from tensordict import TensorDictBase
-from torchrl.data import Composite, TensorSpec, Unbounded
-from torchrl.envs.transforms import Transform
 
 from rasls.config import ConfigError, is_finite_number, require
 from rasls.scene.model import SEMANTIC_CLASSES
 
-from .keys import NEIGHBOR_MASK, NEIGHBORS, NODE_CODES, NODE_MASK, REWARD, REWARD_TERMS
+from .keys import NEIGHBOR_MASK, NEIGHBORS, NODE_CODES, NODE_MASK, REWARD_TERMS
+from .reward_term import RewardTermTransform
 from .semantic import DEFAULT_PRIMES, prime_decode, validate_primes
 
 LAYOUT_PAIRS: tuple[tuple[str, str], ...] = (
@@ -202,7 +201,7 @@ def layout_match_count(neighbors: np.ndarray | torch.Tensor,
     return total
 
 
-class LayoutMatchReward(Transform):
+class LayoutMatchReward(RewardTermTransform):
     """The layout-matching reward ``r_o = alpha * Q_m`` of a step, from the graph at t and t+1.
 
     Reads ``"node_mask"`` and ``"node_codes"`` at t and t+1 and ``"neighbors"`` /
@@ -241,8 +240,7 @@ class LayoutMatchReward(Transform):
                 "depth", "must be an integer >= 0", depth)
         self.primes = validate_primes(primes, owner)
         self.prior = validate_prior(prior, self.primes, owner)
-        super().__init__(in_keys=[NODE_MASK, NODE_CODES, NEIGHBORS, NEIGHBOR_MASK],
-                         out_keys=[LAYOUT_TERM, REWARD])
+        super().__init__(LAYOUT_TERM[1], in_keys=[NODE_MASK, NODE_CODES, NEIGHBORS, NEIGHBOR_MASK])
         self.alpha = float(alpha)
         self.depth = depth
 
@@ -258,50 +256,12 @@ class LayoutMatchReward(Transform):
                                   self._read(next_tensordict, NEIGHBOR_MASK, "t+1"), codes, new,
                                   mask_t, self.prior, self.primes, self.depth)
 
-    def _step(self, tensordict: TensorDictBase,
-              next_tensordict: TensorDictBase) -> TensorDictBase:
+    def _term(self, tensordict: TensorDictBase,
+              next_tensordict: TensorDictBase) -> torch.Tensor:
         batch = next_tensordict.batch_size
         flat_t, flat_n = tensordict.reshape(-1), next_tensordict.reshape(-1)
         counts = [self.match_count(flat_t[i], flat_n[i]) for i in range(flat_n.batch_size[0])]
-        term = (self.alpha * torch.tensor(counts, dtype=torch.float32)).reshape(*batch, 1)
-        term = term.to(next_tensordict.device or "cpu")
-        next_tensordict.set(LAYOUT_TERM, term)
-        reward = next_tensordict.get(REWARD, None)
-        next_tensordict.set(REWARD, term.clone() if reward is None else reward + term.to(reward))
-        return next_tensordict
-
-    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
-        """Nothing to do on a single time step: the term needs t and t+1 (see :meth:`_step`)."""
-        return next_tensordict
-
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        """The term of a stored transition (root = t, ``"next"`` = t+1), e.g. for a replay buffer
-        whose rewards do not include it yet."""
-        tensordict.set("next", self._step(tensordict, self._read(tensordict, "next", "t")))
-        return tensordict
-
-    def _read(self, tensordict: TensorDictBase, key: str, when: str) -> torch.Tensor:
-        value = tensordict.get(key, None)
-        if value is None:
-            raise KeyError(f"{type(self).__name__}: {key!r} not found in the tensordict at {when} "
-                           "(GraphAugmentation and SemanticPrimeEncoding must come first)")
-        return value
-
-    def _reset(self, tensordict: TensorDictBase,
-               tensordict_reset: TensorDictBase) -> TensorDictBase:
-        shape = (*tensordict_reset.batch_size, 1)
-        tensordict_reset.set(LAYOUT_TERM, torch.zeros(shape, dtype=torch.float32,
-                                                      device=tensordict_reset.device))
-        return tensordict_reset
-
-    def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
-        shape = observation_spec.shape
-        device = observation_spec.device
-        if REWARD_TERMS not in observation_spec:
-            observation_spec[REWARD_TERMS] = Composite(shape=shape, device=device)
-        observation_spec[LAYOUT_TERM] = Unbounded(shape=(*shape, 1), dtype=torch.float32,
-                                                  device=device)
-        return observation_spec
+        return (self.alpha * torch.tensor(counts, dtype=torch.float32)).reshape(*batch, 1)
 
 
 __all__ = [
