@@ -10,7 +10,12 @@ and camera at their configured rates during motion, all in one process on one th
 - ``realtime_factor``: simulated seconds per wall second over the same steps;
 - ``scan_update_ms``: one lidar scan (``rayTestBatch``) and its insertion into the map;
 - ``camera_detect_ms``: one camera frame rendered, detected and written into the semantic layer;
-- ``camera_render_ms``, ``lidar_raycast_ms``: the rendering and ray-casting parts alone.
+- ``camera_render_ms``, ``lidar_raycast_ms``: the rendering and ray-casting parts alone;
+- ``graph_update_ms``: one full graph update (:class:`rasls.transforms.GraphAugmentation`, 900
+  candidates, k = 20, utility included) on the belief after the random steps, and
+  ``graph_update_ms_by_candidates`` for 900, 1600 and 3600 candidates;
+- ``diffmap_reward_ms``: the differential-map filter (``filter_new_area``) on the beliefs before and
+  after one decision step, cropped to 300 x 300 cells.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from rasls.config import WorldConfig
 from rasls.env.gym import resolve_scenes
 from rasls.env.simulation import OfficeSimulation
 from rasls.env.waypoint_env import RASLSEnv
+from rasls.transforms import GraphAugmentation, filter_new_area
 
 DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": ""}
 
@@ -81,6 +87,51 @@ def environment_figures(env: RASLSEnv, steps: int, seed: int) -> dict[str, float
             "simulated_s_per_decision": sim_seconds / max(done_steps, 1)}
 
 
+GRAPH_LATTICES = ((30, 30), (40, 40), (60, 60))
+"""Candidate lattices the graph-update figure is measured on (900, 1600, 3600 nodes)."""
+
+
+def graph_figures(env: RASLSEnv, repeats: int) -> dict[str, object]:
+    """Cost of one full graph update on the environment's current belief and pose."""
+    assert env.sim is not None
+    belief = env.sim.belief().copy()
+    pose = env.sim.pose_estimate.astype(np.float32)
+    by_size: dict[str, float] = {}
+    for shape in GRAPH_LATTICES:
+        graph = GraphAugmentation(env.grid, lattice_shape=shape)
+
+        def update(graph: GraphAugmentation = graph) -> None:
+            graph.reset_state()  # every active node's utility is recomputed: the worst case
+            graph.graph_observation(belief, pose)
+
+        by_size[str(shape[0] * shape[1])] = _ms_per_call(update, repeats)
+    return {"graph_update_ms": by_size["900"], "graph_update_ms_by_candidates": by_size}
+
+
+DIFFMAP_CELLS = 300
+"""Side of the belief crop the differential-map figure is measured on."""
+
+
+def reward_figures(env: RASLSEnv, seed: int, repeats: int) -> dict[str, float]:
+    """Cost of the differential-map filter on the beliefs around one real decision step."""
+    env.set_seed(seed)
+    td = env.reset()
+    planner = RandomWaypointPlanner(env.grid, np.random.default_rng(seed),
+                                    env.world_config.robot, env.world_config.navigation)
+    before = td["belief"].numpy()[:DIFFMAP_CELLS, :DIFFMAP_CELLS].copy()
+    after = env.step(planner(td))["next", "belief"].numpy()[:DIFFMAP_CELLS, :DIFFMAP_CELLS].copy()
+    return {"diffmap_reward_ms": _ms_per_call(lambda: filter_new_area(before, after), repeats)}
+
+
+def _rounded(value: object) -> object:
+    """``value`` with every float rounded to 3 decimals (nested dicts too)."""
+    if isinstance(value, float):
+        return round(value, 3)
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    return value
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parse_key_values(list(sys.argv[1:] if argv is None else argv), DEFAULTS)
@@ -110,12 +161,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "camera_px": [config.camera.width_px, config.camera.height_px],
     }
     figures.update(environment_figures(env, args["steps"], args["seed"]))
+    figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
+    figures.update(reward_figures(env, args["seed"], args["repeats"]))
     env.reset()
     assert env.sim is not None
     figures.update(sensor_figures(env.sim, args["repeats"]))
     env.close()
-    print(json.dumps({k: round(v, 3) if isinstance(v, float) else v
-                      for k, v in figures.items()}, indent=2))
+    print(json.dumps(_rounded(figures), indent=2))
     return 0
 
 

@@ -7,6 +7,7 @@ add into ``"reward"``; put :class:`~torchrl.envs.RewardSum` last.
 """
 
 from .diffmap import DifferentialMapReward, filter_new_area
+from .graph import GraphAugmentation
 from .layout import DEFAULT_LAYOUT_PRIOR, LayoutMatchReward, layout_match_count
 from .penalties import CollisionPenalty, FrontierCountReward, TravelPenalty
 from .reward_term import RewardTermTransform
@@ -18,6 +19,7 @@ __all__ = [
     "CollisionPenalty",
     "DifferentialMapReward",
     "FrontierCountReward",
+    "GraphAugmentation",
     "LayoutMatchReward",
     "RewardTermTransform",
     "SemanticPrimeEncoding",

@@ -38,7 +38,7 @@ _MARK_HIT = 2
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _walk_start(gx0: float, gy0: float, gx1: float, gy1: float, c: int, r: int, c_end: int,
+def walk_start(gx0: float, gy0: float, gx1: float, gy1: float, c: int, r: int, c_end: int,
                 r_end: int) -> tuple[int, int, float, float, float, float]:
     """Amanatides-Woo set-up of a walk from cell ``(r, c)`` towards ``(r_end, c_end)``: the steps
     and, per axis, the segment parameter per cell and to the first cell boundary."""
@@ -82,7 +82,7 @@ def traverse_cells(gx0: float, gy0: float, gx1: float, gy1: float, out: np.ndarr
     n = nx + ny + 1
     if n > out.shape[0]:
         return -1
-    step_c, step_r, t_delta_x, t_max_x, t_delta_y, t_max_y = _walk_start(gx0, gy0, gx1, gy1,
+    step_c, step_r, t_delta_x, t_max_x, t_delta_y, t_max_y = walk_start(gx0, gy0, gx1, gy1,
                                                                           c, r, c_end, r_end)
     out[0, 0] = r
     out[0, 1] = c
@@ -162,7 +162,7 @@ def _insert_scan_kernel(
         r_end = math.floor(gy1)
         nx = abs(c_end - c0)
         ny = abs(r_end - r0)
-        step_c, step_r, t_delta_x, t_max_x, t_delta_y, t_max_y = _walk_start(
+        step_c, step_r, t_delta_x, t_max_x, t_delta_y, t_max_y = walk_start(
             gx0, gy0, gx1, gy1, c0, r0, c_end, r_end)
         rr = r0 - r_lo
         cc = c0 - c_lo

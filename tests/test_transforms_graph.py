@@ -1,0 +1,266 @@
+"""GraphAugmentation: nodes, edges, utility, visited, action mask, inverse action, TorchRL specs."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+from conftest import box_room
+from tensordict import TensorDict
+from torchrl.envs import ActionMask, Compose, TransformedEnv
+from torchrl.envs.utils import check_env_specs
+
+from rasls.config import EpisodeConfig, WorldConfig
+from rasls.env import RASLSEnv
+from rasls.mapping import FREE, OCCUPIED, UNKNOWN
+from rasls.mapping.frontiers import frontier_mask
+from rasls.mapping.grid import GridGeometry
+from rasls.transforms import keys as K
+from rasls.transforms.graph import GraphAugmentation, lattice_positions
+
+RES = 0.05
+REACH_M = 0.22 + 0.05  # robot radius + inflation margin
+
+
+def brute_blocked(belief: np.ndarray) -> np.ndarray:
+    """Cells within REACH_M (centre to centre) of an occupied cell, or unknown: by distances."""
+    h, w = belief.shape
+    occ = np.argwhere(belief == OCCUPIED)
+    rr, cc = np.mgrid[:h, :w]
+    blocked = belief == UNKNOWN
+    for r, c in occ:
+        blocked |= ((rr - r) ** 2 + (cc - c) ** 2) * RES * RES <= REACH_M ** 2 + 1e-12
+    return blocked
+
+
+def segment_cells(grid: GridGeometry, a: np.ndarray, b: np.ndarray, n: int = 2000) -> np.ndarray:
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return grid.world_to_cell(a + t * (b - a))
+
+
+def l_room() -> tuple[GridGeometry, np.ndarray]:
+    """4 m x 4 m: an L of free space (x < 2 everywhere, plus y < 2), walls around it, and an
+    inner wall at x = 1.0 .. 1.05 from y = 2.5 to the top."""
+    grid = GridGeometry(0.0, 0.0, RES, 80, 80)
+    belief = np.full(grid.shape, OCCUPIED, np.uint8)
+    belief[1:79, 1:39] = FREE
+    belief[1:39, 1:79] = FREE
+    belief[50:, 20] = OCCUPIED
+    return grid, belief
+
+
+def test_l_room_nodes_and_edges_respect_the_wall():
+    grid, belief = l_room()
+    t = GraphAugmentation(grid, lattice_shape=(8, 8), k=8, unknown_gap_cells=0)
+    g = t.graph_observation(belief, np.array([0.75, 0.75, 0.0]))
+    xy = lattice_positions(grid, (8, 8))
+    blocked = brute_blocked(belief)
+    rc = grid.world_to_cell(xy)
+    expected = (belief[rc[:, 0], rc[:, 1]] == FREE) & ~blocked[rc[:, 0], rc[:, 1]]
+    active = g[K.NODE_MASK].numpy()
+    np.testing.assert_array_equal(active, expected)
+    assert 10 < active.sum() < 40
+    nb, edge = g[K.NEIGHBORS].numpy(), g[K.NEIGHBOR_MASK].numpy()
+    crossing = 0
+    for i, s in zip(*np.nonzero(edge), strict=True):
+        cells = segment_cells(grid, xy[i], xy[nb[i, s]])
+        assert not blocked[cells[:, 0], cells[:, 1]].any(), (i, nb[i, s])
+    # Some k-nearest candidates are rejected because the inner wall lies between them.
+    for i, s in zip(*np.nonzero(~edge & (nb != np.arange(64)[:, None])), strict=True):
+        cells = segment_cells(grid, xy[i], xy[nb[i, s]])
+        crossing += int(blocked[cells[:, 0], cells[:, 1]].any())
+    assert crossing > 0
+    assert (nb[~active] == np.arange(64)[~active, None]).all()
+    assert not edge[~active].any()
+
+
+def test_neighbours_are_the_k_nearest_on_an_open_map():
+    grid = GridGeometry(0.0, 0.0, RES, 60, 100)  # 5 m x 3 m, all free, no walls
+    belief = np.full(grid.shape, FREE, np.uint8)
+    lattice, k = (5, 7), 6
+    t = GraphAugmentation(grid, lattice_shape=lattice, k=k, unknown_gap_cells=0)
+    g = t.graph_observation(belief, np.array([2.5, 1.5, 0.0]))
+    assert g[K.NODE_MASK].all() and g[K.NEIGHBOR_MASK].all()
+    xy = lattice_positions(grid, lattice)
+    d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+    nb = g[K.NEIGHBORS].numpy()
+    for i in range(len(xy)):
+        assert i not in nb[i] and len(set(nb[i].tolist())) == k
+        others = np.sort(np.delete(d[i], i))[:k]
+        np.testing.assert_allclose(d[i, nb[i]], others, atol=1e-9)  # nearest first
+
+
+def frontier_scene() -> tuple[GridGeometry, np.ndarray]:
+    """3 m x 3 m free; unknown beyond x = 2.95 (frontier: the column x = 2.9 .. 2.95); a wall at
+    x = 2.0 .. 2.05 across the whole map hides the frontier from x < 2."""
+    grid = GridGeometry(0.0, 0.0, RES, 60, 60)
+    belief = np.full(grid.shape, FREE, np.uint8)
+    belief[:, 59] = UNKNOWN
+    belief[:, 40] = OCCUPIED
+    return grid, belief
+
+
+def test_utility_counts_visible_frontier_cells_in_range():
+    grid, belief = frontier_scene()
+    assert frontier_mask(belief).sum() == 60
+    t = GraphAugmentation(grid, lattice_shape=(3, 3), k=2, sensor_range_m=5.0,
+                          unknown_gap_cells=1)
+    g = t.graph_observation(belief, np.array([0.5, 0.5, 0.0]))  # robot at node 0
+    util = g[K.NODE_UTILITY].numpy().reshape(3, 3)  # [row = y, col = x]
+    assert g[K.NODE_MASK].all()
+    # Column x = 2.5 sees the whole frontier line; x = 0.5 and 1.5 are behind the wall.
+    np.testing.assert_array_equal(util[:, 2], [60, 60, 60])
+    np.testing.assert_array_equal(util[:, :2], 0)
+    # Within 0.5 m only: the frontier cells whose centres lie within range, counted directly.
+    short = GraphAugmentation(grid, lattice_shape=(3, 3), k=2, sensor_range_m=0.5)
+    g = short.graph_observation(belief, np.array([0.5, 0.5, 0.0]))
+    fy = (np.arange(60) + 0.5) * RES
+    dist = np.hypot(2.925 - 2.5, fy - 1.5)
+    assert float(g[K.NODE_UTILITY][5]) == int((dist <= 0.5).sum()) == 10
+    np.testing.assert_allclose(g[K.NODE_FEATURES][5].numpy(), [2.5 / 3, 1.5 / 3, 0.1, 0.0],
+                               rtol=1e-6)
+    # Below min_utility, and at a visited node, the utility is 0.
+    high = GraphAugmentation(grid, lattice_shape=(3, 3), k=2, sensor_range_m=0.5, min_utility=11)
+    assert float(high.graph_observation(belief, np.array([0.5, 0.5, 0.0]))
+                 [K.NODE_UTILITY].sum()) == 0
+    there = GraphAugmentation(grid, lattice_shape=(3, 3), k=2, sensor_range_m=5.0)
+    g = there.graph_observation(belief, np.array([2.5, 1.5, 0.0]))
+    assert g[K.NODE_VISITED][5] and float(g[K.NODE_UTILITY][5]) == 0
+    assert float(g[K.NODE_UTILITY][2]) == 60
+
+
+def test_visited_follows_a_straight_drive_and_reset_clears_it():
+    grid = GridGeometry(0.0, 0.0, RES, 80, 80)
+    belief = np.full(grid.shape, FREE, np.uint8)
+    t = GraphAugmentation(grid, lattice_shape=(10, 10), k=4, visited_radius_m=0.31)
+    a, b = np.array([0.3, 0.5]), np.array([3.5, 2.9])
+    t.graph_observation(belief, np.array([*a, 0.0]))
+    g = t.graph_observation(belief, np.array([*b, 0.0]))
+    xy = lattice_positions(grid, (10, 10))
+    s = np.linspace(0, 1, 5000)[:, None]
+    path = a + s * (b - a)
+    expected = (np.linalg.norm(xy[:, None] - path[None], axis=-1).min(axis=1) <= 0.31)
+    np.testing.assert_array_equal(g[K.NODE_VISITED].numpy(), expected)
+    assert 5 <= expected.sum() < 40
+    np.testing.assert_array_equal(g[K.NODE_FEATURES][:, 3].numpy(), expected)
+    t.reset_state()
+    g = t.graph_observation(belief, np.array([*b, 0.0]))
+    expected = np.linalg.norm(xy - b, axis=1) <= 0.31
+    np.testing.assert_array_equal(g[K.NODE_VISITED].numpy(), expected)
+
+
+def test_current_node_action_mask_and_inverse():
+    grid, belief = l_room()
+    t = GraphAugmentation(grid, lattice_shape=(8, 8), k=8, unknown_gap_cells=0)
+    pose = np.array([1.3, 2.6, 0.0])
+    g = t.graph_observation(belief, pose)
+    xy = g[K.NODE_XY].numpy()
+    active = g[K.NODE_MASK].numpy()
+    cur = int(g[K.CURRENT_NODE])
+    d = np.linalg.norm(xy - pose[:2], axis=1)
+    assert active[cur] and d[cur] == d[active].min()
+    mask = g[K.ACTION_MASK].numpy()
+    np.testing.assert_array_equal(mask, g[K.NEIGHBOR_MASK][cur].numpy())
+    nb = g[K.NEIGHBORS][cur].numpy()
+    assert mask.any() and (nb[mask] != cur).all()
+    td = TensorDict({"action": torch.tensor(int(np.flatnonzero(mask)[-1])), **g}, [])
+    out = t._inv_call(td.clone())
+    assert out["action"].dtype == torch.float32 and out["action"].shape == (2,)
+    np.testing.assert_allclose(out["action"].numpy(), xy[nb[np.flatnonzero(mask)[-1]]])
+    # Shape [1] works; without the graph keys the last observation is used.
+    out = t._inv_call(TensorDict({"action": torch.tensor([0])}, []))
+    np.testing.assert_allclose(out["action"].numpy(), xy[nb[0]])
+    with pytest.raises(ValueError, match="integer neighbour slot"):
+        t._inv_call(TensorDict({"action": torch.tensor([0.5, 0.5])}, []))
+    with pytest.raises(ValueError, match=r"\[0, 8\)"):
+        t._inv_call(TensorDict({"action": torch.tensor(8)}, []))
+
+
+def pockets(centres_xy, grid: GridGeometry, half_m: float = 0.4) -> np.ndarray:
+    """Occupied everywhere but free squares around the given points."""
+    belief = np.full(grid.shape, OCCUPIED, np.uint8)
+    for x, y in centres_xy:
+        r0, c0 = grid.world_to_cell(np.array([x - half_m, y - half_m]))
+        r1, c1 = grid.world_to_cell(np.array([x + half_m, y + half_m]))
+        belief[r0:r1 + 1, c0:c1 + 1] = FREE
+    return belief
+
+
+def test_action_mask_fallbacks():
+    grid = GridGeometry(0.0, 0.0, RES, 60, 60)
+    xy = lattice_positions(grid, (3, 3))
+    # Every node in its own pocket: neighbours exist but no segment is clear.
+    t = GraphAugmentation(grid, lattice_shape=(3, 3), k=3, unknown_gap_cells=0)
+    g = t.graph_observation(pockets(xy, grid), np.array([0.5, 0.5, 0.0]))
+    assert g[K.NODE_MASK].all() and not g[K.NEIGHBOR_MASK].any()
+    assert int(g[K.CURRENT_NODE]) == 0
+    assert g[K.ACTION_MASK].all() and 0 not in g[K.NEIGHBORS][0].tolist()
+    # One active node: slot 0, which holds the node itself.
+    g = t.graph_observation(pockets(xy[4:5], grid), np.array([0.5, 0.5, 0.0]))
+    assert g[K.NODE_MASK].sum() == 1 and int(g[K.CURRENT_NODE]) == 4
+    assert g[K.ACTION_MASK].tolist() == [True, False, False]
+    assert g[K.NEIGHBORS][4].tolist() == [4, 4, 4]
+    # No active node at all: the nearest candidate, slot 0.
+    g = t.graph_observation(np.zeros(grid.shape, np.uint8), np.array([2.6, 0.4, 0.0]))
+    assert not g[K.NODE_MASK].any() and int(g[K.CURRENT_NODE]) == 2
+    assert g[K.ACTION_MASK].tolist() == [True, False, False]
+    assert not g[K.NODE_FEATURES].any() and not g[K.NODE_UTILITY].any()
+
+
+def test_bad_input_is_refused():
+    grid = GridGeometry(0.0, 0.0, RES, 20, 20)
+    for k in (0, 9, 2.5):
+        with pytest.raises(ValueError, match="k must be"):
+            GraphAugmentation(grid, lattice_shape=(3, 3), k=k)
+    with pytest.raises(ValueError, match="lattice_shape"):
+        GraphAugmentation(grid, lattice_shape=(1, 9), k=2)
+    with pytest.raises(ValueError, match="sensor_range_m"):
+        GraphAugmentation(grid, lattice_shape=(3, 3), k=2, sensor_range_m=0.0)
+    t = GraphAugmentation(grid, lattice_shape=(3, 3), k=2)
+    with pytest.raises(ValueError, match=r"'belief' must have shape \(20, 20\)"):
+        t.graph_observation(np.zeros((20, 21), np.uint8), np.zeros(3))
+    with pytest.raises(ValueError, match="'belief' must be uint8"):
+        t.graph_observation(np.zeros((20, 20), np.float32), np.zeros(3))
+    with pytest.raises(ValueError, match="'pose' must have shape"):
+        t.graph_observation(np.zeros((20, 20), np.uint8), np.zeros(2))
+    with pytest.raises(RuntimeError, match="no graph observation"):
+        t._inv_call(TensorDict({"action": torch.tensor(0)}, []))
+
+
+@pytest.fixture
+def graph_env():
+    config = WorldConfig(episode=EpisodeConfig(max_decision_steps=6, success_coverage=1.0,
+                                               crash_after_failures=6),
+                         mapping=dataclasses.replace(WorldConfig().mapping, map_size_m=(4.0, 3.0)))
+    base = RASLSEnv(box_room(4.0, 3.0, start=(1.0, 1.0, 0.0)), config)
+    graph = GraphAugmentation(base.grid, lattice_shape=(8, 10), k=6)
+    env = TransformedEnv(base, Compose(graph, ActionMask()))
+    yield env
+    env.close()
+
+
+def test_in_a_transformed_environment(graph_env):
+    env = graph_env
+    assert env.full_action_spec["action"].shape == () and env.action_spec.n == 6
+    env.set_seed(0)
+    check_env_specs(env)
+    torch.manual_seed(0)
+    data = env.rollout(5)
+    assert data["action"].dtype == torch.int64 and data["action"].shape[1:] == ()
+    steps = data.shape[0]
+    assert steps == 5  # success needs full coverage and failures do not end it: no early end
+    masks = data[K.ACTION_MASK]
+    assert masks[torch.arange(steps), data["action"]].all()  # every action was allowed
+    # The robot drove to the chosen neighbour (or as near as the navigator got).
+    first = data[0]
+    target = first[K.NODE_XY][first[K.NEIGHBORS][int(first[K.CURRENT_NODE])][first["action"]]]
+    nxt = data["next"][0]
+    if not bool(nxt["nav_failed"]):
+        assert torch.linalg.norm(nxt["pose"][:2] - target) < 0.3
+    assert data["next", K.NODE_VISITED][-1].sum() >= data[K.NODE_VISITED][0].sum()
+    # Reset clears the visited set to the start's neighbourhood.
+    td = env.reset()
+    start = torch.linalg.norm(td[K.NODE_XY] - td["pose"][:2], dim=1) <= 0.5
+    assert torch.equal(td[K.NODE_VISITED], start)
