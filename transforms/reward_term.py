@@ -152,3 +152,28 @@ class RewardTermTransform(Transform):
             raise KeyError(f"{type(self).__name__}: {key!r} not found in the tensordict at "
                            f"{when} (keys: {sorted(map(str, tensordict.keys(True, True)))})")
         return value
+
+
+class ClearReward(Transform):
+    """Sets the environment's own reward to zero, so that the reward becomes the sum of the
+    reward-term transforms that follow (the waypoint environment's raw map gain would otherwise be
+    counted twice).
+
+    Example:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> out = ClearReward()._step(TensorDict({}, []), TensorDict({"reward": torch.ones(1)}, []))
+        >>> out["reward"].tolist()
+        [0.0]
+    """
+
+    def __init__(self, reward_key: NestedKey = REWARD) -> None:
+        self.reward_key = unravel_key(reward_key)
+        super().__init__(in_keys=[self.reward_key], out_keys=[self.reward_key])
+
+    def _step(self, tensordict: TensorDictBase,
+              next_tensordict: TensorDictBase) -> TensorDictBase:
+        reward = next_tensordict.get(self.reward_key, default=None)
+        if reward is not None:
+            next_tensordict.set(self.reward_key, torch.zeros_like(reward))
+        return next_tensordict

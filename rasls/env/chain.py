@@ -1,0 +1,100 @@
+"""The standard RASLS transform chain on the waypoint environment, configured by one dataclass.
+
+    GraphAugmentation -> SemanticPrimeEncoding -> ClearReward -> DifferentialMapReward
+    -> LayoutMatchReward -> TravelPenalty -> CollisionPenalty [-> FrontierCountReward]
+    -> ActionMask -> RewardSum
+
+An ablation switches a part off or zeroes its weight in :class:`ChainConfig`; no code changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from torchrl.envs import ActionMask, Compose, RewardSum, TransformedEnv
+
+from rasls.config import require, require_non_negative, require_positive
+from rasls.env.waypoint_env import RASLSEnv
+from rasls.transforms import (
+    CollisionPenalty,
+    DifferentialMapReward,
+    FrontierCountReward,
+    GraphAugmentation,
+    LayoutMatchReward,
+    SemanticPrimeEncoding,
+    TravelPenalty,
+)
+from rasls.transforms.reward_term import ClearReward
+from rasls.transforms.semantic import NORMALIZATIONS
+
+
+@dataclass(frozen=True)
+class ChainConfig:
+    """The graph, the semantic code and the reward terms (paper defaults)."""
+
+    lattice_rows: int = 30
+    lattice_cols: int = 30
+    neighbours: int = 20
+    utility_scale: float = 100.0
+    """Frontier cells that make a node's utility feature 1."""
+    visited_radius_m: float = 0.5
+    semantics: bool = True
+    """The semantic code column and the layout-match reward (off: the paper's ablation)."""
+    semantic_normalization: str = "log"
+    map_reward_scale: float = 1.0
+    """``r_p`` per square metre of reliable new area (0 drops the term)."""
+    map_reward_threshold: float = 0.18
+    map_reward_open_kernel: int = 3
+    layout_alpha: float = 1.0
+    layout_depth: int = 3
+    travel_scale: float = 0.01
+    """``r_a`` per metre of the episode's cumulative path (the paper leaves the scale open)."""
+    collision_penalty: float = -20.0
+    frontier_reward_scale: float = 0.0
+    """The ARiADNE-style reward per removed frontier cell (0: not in the chain)."""
+
+    def __post_init__(self) -> None:
+        for name, least in (("lattice_rows", 2), ("lattice_cols", 2), ("neighbours", 1),
+                            ("layout_depth", 0), ("map_reward_open_kernel", 0)):
+            value = getattr(self, name)
+            require(isinstance(value, int) and not isinstance(value, bool) and value >= least,
+                    "ChainConfig", name, f"must be an integer >= {least}", value)
+        require_positive(self, "utility_scale", "visited_radius_m")
+        require_non_negative(self, "map_reward_scale", "travel_scale", "frontier_reward_scale",
+                             "map_reward_threshold")
+        require(self.semantic_normalization in NORMALIZATIONS, "ChainConfig",
+                "semantic_normalization", f"must be one of {NORMALIZATIONS}",
+                self.semantic_normalization)
+
+
+def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:
+    """The transform chain of :mod:`rasls.env.chain` for ``env`` (its grid and robot)."""
+    grid = env.grid
+    world = env.world_config
+    lattice = (chain.lattice_rows, chain.lattice_cols)
+    parts = [GraphAugmentation(
+        grid, lattice, chain.neighbours, robot_radius_m=world.robot.radius_m,
+        inflation_margin_m=world.navigation.inflation_margin_m,
+        unknown_gap_cells=world.navigation.unknown_gap_cells,
+        sensor_range_m=world.lidar.max_range_m, utility_scale=chain.utility_scale,
+        visited_radius_m=chain.visited_radius_m)]
+    if chain.semantics:
+        cell_m = min(grid.size_m[0] / chain.lattice_cols, grid.size_m[1] / chain.lattice_rows)
+        parts.append(SemanticPrimeEncoding((grid.origin_x_m, grid.origin_y_m), grid.resolution_m,
+                                           cell_m, normalization=chain.semantic_normalization))
+    parts.append(ClearReward())
+    if chain.map_reward_scale > 0:
+        parts.append(DifferentialMapReward(grid.resolution_m, chain.map_reward_threshold,
+                                           chain.map_reward_open_kernel, chain.map_reward_scale))
+    if chain.semantics:
+        parts.append(LayoutMatchReward(chain.layout_alpha, chain.layout_depth))
+    parts += [TravelPenalty(chain.travel_scale), CollisionPenalty(chain.collision_penalty)]
+    if chain.frontier_reward_scale > 0:
+        parts.append(FrontierCountReward(chain.frontier_reward_scale))
+    parts += [ActionMask(), RewardSum()]
+    return Compose(*parts)
+
+
+def transformed_env(env: RASLSEnv, chain: ChainConfig | None = None) -> TransformedEnv:
+    """``env`` wrapped in the standard chain."""
+    return TransformedEnv(env, standard_transforms(env, chain or ChainConfig()))
