@@ -5,9 +5,11 @@
 Measured on the first scene of ``scene`` (the embedded validation set by default) with the lidar
 and camera at their configured rates during motion, all in one process on one thread:
 
-- ``decision_steps_per_s``: waypoint-environment steps per wall second with random reachable
-  waypoints (the graph transforms join this figure once they exist);
-- ``realtime_factor``: simulated seconds per wall second over the same steps;
+- ``decision_steps_per_s``: steps per wall second of the standard environment (the transform
+  chain of :mod:`rasls.env.chain`: graph, semantic code, reward terms) with random valid
+  neighbour-slot actions, and ``realtime_factor_standard_env`` over the same steps;
+- ``realtime_factor``: simulated seconds per wall second of the bare waypoint environment with
+  random reachable waypoints (long drives; ``waypoint_steps_per_s`` over the same steps);
 - ``scan_update_ms``: one lidar scan (``rayTestBatch``) and its insertion into the map;
 - ``camera_detect_ms``: one camera frame rendered, detected and written into the semantic layer;
 - ``camera_render_ms``, ``lidar_raycast_ms``: the rendering and ray-casting parts alone;
@@ -33,6 +35,7 @@ from torchrl.envs.utils import step_mdp
 from rasls.baselines.random_waypoint import RandomWaypointPlanner
 from rasls.cli import UsageError, parse_key_values
 from rasls.config import WorldConfig
+from rasls.env.chain import ChainConfig, transformed_env
 from rasls.env.gym import resolve_scenes
 from rasls.env.simulation import OfficeSimulation
 from rasls.env.waypoint_env import RASLSEnv
@@ -70,7 +73,8 @@ def sensor_figures(sim: OfficeSimulation, repeats: int) -> dict[str, float]:
 
 
 def environment_figures(env: RASLSEnv, steps: int, seed: int) -> dict[str, float]:
-    """Decision steps and simulated seconds per wall second under random reachable waypoints."""
+    """Waypoint-environment steps and simulated seconds per wall second under random reachable
+    waypoints (long drives: the world's own speed)."""
     env.set_seed(seed)
     td = env.reset()
     planner = RandomWaypointPlanner(env.grid, np.random.default_rng(seed),
@@ -83,8 +87,22 @@ def environment_figures(env: RASLSEnv, steps: int, seed: int) -> dict[str, float
         done_steps += 1
         td = env.reset() if bool(td["next", "done"]) else step_mdp(td)
     wall = time.perf_counter() - start
-    return {"decision_steps_per_s": done_steps / wall, "realtime_factor": sim_seconds / wall,
-            "simulated_s_per_decision": sim_seconds / max(done_steps, 1)}
+    return {"waypoint_steps_per_s": done_steps / wall, "realtime_factor": sim_seconds / wall,
+            "simulated_s_per_waypoint": sim_seconds / max(done_steps, 1)}
+
+
+def decision_figures(env: RASLSEnv, steps: int, seed: int) -> dict[str, float]:
+    """Decision steps per wall second of the standard environment (the transform chain of
+    :mod:`rasls.env.chain`) under random valid neighbour-slot actions."""
+    standard = transformed_env(env, ChainConfig())
+    standard.set_seed(seed)
+    torch.manual_seed(seed)
+    start = time.perf_counter()
+    rollout = standard.rollout(steps, break_when_any_done=False)
+    wall = time.perf_counter() - start
+    sim_seconds = float(rollout["next", "elapsed_s"].sum())
+    return {"decision_steps_per_s": rollout.shape[0] / wall,
+            "realtime_factor_standard_env": sim_seconds / wall}
 
 
 GRAPH_LATTICES = ((30, 30), (40, 40), (60, 60))
@@ -160,6 +178,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "camera_hz": config.camera.rate_hz,
         "camera_px": [config.camera.width_px, config.camera.height_px],
     }
+    figures.update(decision_figures(env, args["steps"], args["seed"]))
     figures.update(environment_figures(env, args["steps"], args["seed"]))
     figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
     figures.update(reward_figures(env, args["seed"], args["repeats"]))

@@ -264,3 +264,77 @@ def test_in_a_transformed_environment(graph_env):
     td = env.reset()
     start = torch.linalg.norm(td[K.NODE_XY] - td["pose"][:2], dim=1) <= 0.5
     assert torch.equal(td[K.NODE_VISITED], start)
+
+
+GRAPH_KEYS = (K.NODE_XY, K.NODE_MASK, K.NEIGHBORS, K.NEIGHBOR_MASK, K.NODE_UTILITY,
+              K.NODE_VISITED, K.CURRENT_NODE, K.ACTION_MASK, K.NODE_FEATURES)
+
+
+def assert_same_graph(a: dict, b: dict, where: str = "") -> None:
+    for key in GRAPH_KEYS:
+        assert a[key].dtype == b[key].dtype, (where, key)
+        assert torch.equal(a[key], b[key]), (where, key)
+
+
+def test_incremental_update_equals_a_rebuild_over_a_random_rollout():
+    from rasls.baselines.random_waypoint import RandomWaypointPlanner
+    from rasls.scene.embedded import load_embedded
+
+    env = RASLSEnv(load_embedded("val")[1])
+    planner = RandomWaypointPlanner(env.grid, np.random.default_rng(3))
+    inc = GraphAugmentation(env.grid)
+    full = GraphAugmentation(env.grid, incremental=False)
+    inc_small = GraphAugmentation(env.grid, lattice_shape=(17, 23), k=7, unknown_gap_cells=0,
+                                  sensor_range_m=2.0, min_utility=3.0)
+    full_small = GraphAugmentation(env.grid, lattice_shape=(17, 23), k=7, unknown_gap_cells=0,
+                                   sensor_range_m=2.0, min_utility=3.0, incremental=False)
+    env.set_seed(3)
+    td = env.reset()
+    partial = 0
+    for step in range(36):
+        belief, pose = td["belief"], td["pose"]
+        for a, b in ((inc, full), (inc_small, full_small)):
+            assert_same_graph(a.graph_observation(belief, pose), b.graph_observation(belief, pose),
+                              f"step {step}")
+            assert b.last_recomputed["neighbors"].all()
+        partial += int(not inc.last_recomputed["edges"].all())
+        td = env.step(planner(td))["next"]
+        if bool(td["done"]):
+            td = env.reset()
+            for t in (inc, full, inc_small, full_small):
+                t.reset_state()
+    assert partial > 10  # most steps did not recompute everything
+    env.close()
+
+
+def test_incremental_update_recomputes_only_near_a_change():
+    grid, belief = l_room()
+    belief[1:79, 39:79] = UNKNOWN  # the unexplored upper right
+    belief[1:39, 1:79] = FREE
+    inc = GraphAugmentation(grid, lattice_shape=(16, 16), k=8, sensor_range_m=1.0)
+    full = GraphAugmentation(grid, lattice_shape=(16, 16), k=8, sensor_range_m=1.0,
+                             incremental=False)
+    pose = np.array([0.75, 0.75, 0.0])
+    assert_same_graph(inc.graph_observation(belief, pose), full.graph_observation(belief, pose))
+    assert inc.last_recomputed["activity"].all() and inc.last_recomputed["edges"].all()
+    # The same belief again: nothing to recompute.
+    assert_same_graph(inc.graph_observation(belief, pose), full.graph_observation(belief, pose))
+    assert not any(mask.any() for mask in inc.last_recomputed.values())
+    # A patch of the far corner gets explored: a little free space and a wall.
+    belief[60:70, 60:72] = FREE
+    belief[70, 60:72] = OCCUPIED
+    g = inc.graph_observation(belief, pose)
+    assert_same_graph(g, full.graph_observation(belief, pose))
+    rec = inc.last_recomputed
+    n = 16 * 16
+    assert 0 < rec["activity"].sum() < n // 4
+    assert rec["neighbors"].sum() < n // 4 and rec["edges"].sum() < n // 4
+    assert rec["utility"].sum() < n // 4
+    # Nodes far from the change kept their lists and utilities.
+    xy = lattice_positions(grid, (16, 16))
+    far = np.linalg.norm(xy - np.array([3.3, 3.25]), axis=1) > 2.0
+    assert not (rec["neighbors"] | rec["edges"] | rec["utility"])[far].any()
+    # A reset rebuilds everything.
+    inc.reset_state()
+    inc.graph_observation(belief, pose)
+    assert inc.last_recomputed["activity"].all() and inc.last_recomputed["neighbors"].all()

@@ -18,7 +18,9 @@
 
 The geometry runs in three small numba kernels (the k-nearest search over lattice offsets, the
 edge segments, the frontier lines of sight) so that a full rebuild takes a few milliseconds on an
-office map; the whole graph is rebuilt from the belief at every step.
+office map. After a step the graph is by default updated incrementally: only the masks near the
+cells that changed since the previous belief, and the nodes, neighbour lists, edges and utilities
+that those changes can affect, are recomputed; the result equals a full rebuild exactly.
 """
 
 from __future__ import annotations
@@ -33,9 +35,10 @@ from tensordict import TensorDictBase
 from torchrl.data import Binary, Bounded, Categorical, Composite, TensorSpec
 from torchrl.envs.transforms import Transform
 
-from rasls.mapping.cells import FREE, OCCUPIED
+from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
 from rasls.mapping.frontiers import frontier_mask
 from rasls.mapping.grid import GridGeometry
+from rasls.mapping.kernels import disc_kernel
 from rasls.mapping.occupancy import walk_start
 from rasls.navigation.costmap import fill_unknown_gaps, inflate
 
@@ -46,32 +49,37 @@ NODE_FEATURE_NAMES: tuple[str, ...] = ("x", "y", "utility", "visited")
 
 
 @numba.njit(cache=True, nogil=True)
-def _knn_kernel(active: np.ndarray, offsets: np.ndarray, k: int,
+def _knn_kernel(active: np.ndarray, offsets: np.ndarray, k: int, nodes: np.ndarray,
                 neighbors: np.ndarray, real: np.ndarray) -> None:
-    """For every active lattice node, its ``k`` nearest active nodes.
+    """For the lattice nodes ``nodes``, their ``k`` nearest active nodes.
 
     ``active`` is bool ``[rows, cols]``; ``offsets`` int64 ``[O, 2]`` lattice offsets
     ``(drow, dcol)`` sorted by metric distance (ties: by row, then column, i.e. by lattice index),
-    without ``(0, 0)``. Writes lattice indices into ``neighbors`` ``[N, k]`` (pre-filled with the
-    node's own index) and ``True`` into ``real`` where a slot holds another node.
+    without ``(0, 0)``. Rewrites rows ``nodes`` of ``neighbors`` ``[N, k]`` (lattice indices; the
+    node's own index as padding, and in every slot of an inactive node) and of ``real`` (``True``
+    where a slot holds another node).
     """
     rows, cols = active.shape
-    for r in range(rows):
-        for c in range(cols):
-            if not active[r, c]:
+    for m in range(nodes.shape[0]):
+        i = nodes[m]
+        r = i // cols
+        c = i % cols
+        for s in range(k):
+            neighbors[i, s] = i
+            real[i, s] = False
+        if not active[r, c]:
+            continue
+        n = 0
+        for o in range(offsets.shape[0]):
+            rr = r + offsets[o, 0]
+            cc = c + offsets[o, 1]
+            if rr < 0 or rr >= rows or cc < 0 or cc >= cols or not active[rr, cc]:
                 continue
-            i = r * cols + c
-            n = 0
-            for o in range(offsets.shape[0]):
-                rr = r + offsets[o, 0]
-                cc = c + offsets[o, 1]
-                if rr < 0 or rr >= rows or cc < 0 or cc >= cols or not active[rr, cc]:
-                    continue
-                neighbors[i, n] = rr * cols + cc
-                real[i, n] = True
-                n += 1
-                if n == k:
-                    break
+            neighbors[i, n] = rr * cols + cc
+            real[i, n] = True
+            n += 1
+            if n == k:
+                break
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -118,19 +126,27 @@ def _line_clear(blocked: np.ndarray, gx0: float, gy0: float, gx1: float, gy1: fl
 
 @numba.njit(cache=True, nogil=True)
 def _edges_kernel(blocked: np.ndarray, node_g: np.ndarray, neighbors: np.ndarray,
-                  real: np.ndarray, out: np.ndarray) -> None:
-    """``out[i, s]``: slot ``s`` of node ``i`` is real and its segment is clear of ``blocked``.
+                  real: np.ndarray, nodes: np.ndarray, out: np.ndarray) -> None:
+    """``out[i, s]`` for ``i`` in ``nodes`` (ascending): slot ``s`` of node ``i`` is real and its
+    segment is clear of ``blocked``.
 
     ``node_g`` float64 ``[N, 2]``: node positions in cell units ``(x / res, y / res)`` from the grid
-    origin. Each unordered pair is walked once (from the lower index).
+    origin. A segment is always walked from its lower-index end, so ``out[i, s]`` depends only on
+    the pair and ``blocked``; when the lower-index end ``j < i`` lists ``i`` too, its value is
+    copied (it is current: either ``j`` was rewritten earlier in this call or its row is still
+    valid).
     """
-    n_nodes, k = neighbors.shape
-    for i in range(n_nodes):
+    k = neighbors.shape[1]
+    for m in range(nodes.shape[0]):
+        i = nodes[m]
         for s in range(k):
             if not real[i, s]:
+                out[i, s] = False
                 continue
             j = neighbors[i, s]
-            if j < i:  # the pair was walked from j, if j listed i; else walk it here
+            a = i
+            b = j
+            if j < i:
                 found = -1
                 for t in range(k):
                     if real[j, t] and neighbors[j, t] == i:
@@ -139,8 +155,10 @@ def _edges_kernel(blocked: np.ndarray, node_g: np.ndarray, neighbors: np.ndarray
                 if found >= 0:
                     out[i, s] = out[j, found]
                     continue
-            out[i, s] = _line_clear(blocked, node_g[i, 0], node_g[i, 1],
-                                    node_g[j, 0], node_g[j, 1])
+                a = j
+                b = i
+            out[i, s] = _line_clear(blocked, node_g[a, 0], node_g[a, 1],
+                                    node_g[b, 0], node_g[b, 1])
 
 
 @numba.njit(cache=True, nogil=True)
@@ -256,8 +274,25 @@ class GraphAugmentation(Transform):
     ``neighbors`` and ``node_xy`` from the input tensordict when they are there (as in rollouts
     and collectors), otherwise from the last observation this transform produced.
 
-    The transform is stateful (the visited set and the previous pose) and for one unbatched
-    environment; ``reset`` clears the state.
+    The transform is stateful (the visited set, the previous pose and, for the incremental
+    update, the previous belief with the graph derived from it) and for one unbatched
+    environment; ``reset`` clears the state, so the first observation of an episode is always a
+    full rebuild.
+
+    *Incremental update* (``incremental=True``): the cells where the belief differs from the
+    previous one give a bounding box; the blocked (inflated), frontier and occupied masks are
+    recomputed in that box enlarged by the inflation and gap-closing reach (computed on a window
+    larger still and its inner part written back). Node activity is recomputed for the lattice
+    nodes in that window; neighbour lists for nodes whose activity flipped and for active nodes
+    with a flipped node no farther than their current ``k``-th neighbour; edges for those nodes
+    and for every node with a real segment whose cells' bounding box meets the box of cells whose
+    blocked status changed; utilities (counts cached per node) for nodes within sensor range (plus
+    a cell) of the box of cells whose frontier or occupied status changed, and for nodes that
+    become active and unvisited without a current count. The visited set depends on the pose
+    only. ``last_recomputed`` holds, after each observation, bool ``[N]`` masks of the nodes
+    recomputed in that call under ``"activity"``, ``"neighbors"``, ``"edges"`` and
+    ``"utility"`` (all nodes, or all active unvisited ones for ``"utility"``, after a rebuild).
+    ``incremental=False`` rebuilds everything at every step through the same code.
 
     Args:
         grid: the belief map's geometry.
@@ -271,6 +306,8 @@ class GraphAugmentation(Transform):
         utility_scale: divisor of the utility feature.
         visited_radius_m: distance from the driven path within which a node counts as visited.
         belief_key, pose_key, action_key: input and action keys.
+        incremental: update the graph from the previous step's (default) rather than rebuilding
+            it; both give the same observations.
 
     Example:
         >>> from rasls.mapping import FREE, OCCUPIED
@@ -307,6 +344,7 @@ class GraphAugmentation(Transform):
         belief_key: str = K.BELIEF,
         pose_key: str = K.POSE,
         action_key: str = "action",
+        incremental: bool = True,
     ) -> None:
         lattice_shape = tuple(int(v) for v in lattice_shape)
         if len(lattice_shape) != 2 or min(lattice_shape) < 2:
@@ -361,9 +399,15 @@ class GraphAugmentation(Transform):
         self._offsets = _sorted_offsets(lattice_shape, (sx / cols, sy / rows))
         self._xy_norm = (self._node_xy - origin) / np.array([sx, sy])
         self._node_xy_t = torch.as_tensor(self._node_xy, dtype=torch.float32)
+        self._node_rc = rc
+        # The cells the segment walks start and end in (rows, columns of the floored positions).
+        self._seg_rc = np.floor(self._node_g[:, ::-1]).astype(np.int64)
         self._visited = np.zeros(n, dtype=bool)
         self._prev_xy: np.ndarray | None = None
         self._last: dict[str, torch.Tensor] | None = None
+        self.incremental = bool(incremental)
+        self._prev_belief: np.ndarray | None = None
+        self.last_recomputed: dict[str, np.ndarray] = {}
 
     # ------------------------------------------------------------------ graph
     def _check_inputs(self, belief: torch.Tensor | np.ndarray,
@@ -393,39 +437,179 @@ class GraphAugmentation(Transform):
         self._visited |= _distance_to_segment(self._node_xy, start, xy) <= self.visited_radius_m
         self._prev_xy = xy.copy()
 
+    def _influence_cells(self) -> int:
+        """Cells beyond which a belief change cannot alter the blocked or the frontier mask.
+
+        The inflation reaches the disc kernel's half-width; the unknown-gap closing (a dilation
+        and an erosion by ``unknown_gap_cells``) reaches ``2 * unknown_gap_cells`` and the frontier
+        test one cell further; one more cell of margin.
+        """
+        radius_cells = (self.robot_radius_m + self.inflation_margin_m) / self.grid.resolution_m
+        half = disc_kernel(radius_cells).shape[0] // 2
+        return max(half, 2 * self.unknown_gap_cells + 1) + 1
+
+    def _refresh_maps(self, belief: np.ndarray, window: tuple[int, int, int, int]
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """Recompute the blocked, frontier and occupied masks inside ``window``.
+
+        ``window`` ``(r0, r1, c0, c1)`` must cover every cell whose masks can change. The masks
+        are computed on the window enlarged by :meth:`_influence_cells` (clipped to the grid, whose
+        own edge the kernels treat like the full map does) and its inner part written back, so
+        the result equals a computation on the whole belief. Returns the bool masks (window-sized)
+        of cells whose blocked status changed and of cells whose frontier or occupied status
+        changed.
+        """
+        h, w = belief.shape
+        r0, r1, c0, c1 = window
+        m = self._influence_cells()
+        e0, e1, f0, f1 = max(r0 - m, 0), min(r1 + m, h), max(c0 - m, 0), min(c1 + m, w)
+        sub = np.ascontiguousarray(belief[e0:e1, f0:f1])
+        sub_grid = GridGeometry(0.0, 0.0, self.grid.resolution_m, e1 - e0, f1 - f0)
+        # ``inflate`` with unknown cells blocked, but sharing the gap filling with the frontiers.
+        planning = fill_unknown_gaps(sub, self.unknown_gap_cells)
+        blocked = inflate(sub, sub_grid, self.robot_radius_m, self.inflation_margin_m,
+                          unknown_is_free=True) | (planning == UNKNOWN)
+        frontier = frontier_mask(planning)
+        inner = (slice(r0 - e0, r1 - e0), slice(c0 - f0, c1 - f0))
+        win = (slice(r0, r1), slice(c0, c1))
+        blocked, frontier = blocked[inner], frontier[inner]
+        occupied = belief[win] == OCCUPIED
+        blocked_changed = blocked != self._blocked[win]
+        seen_changed = (frontier != self._frontier[win]) | (occupied != self._occupied[win])
+        self._blocked[win] = blocked
+        self._frontier[win] = frontier
+        self._occupied[win] = occupied
+        return blocked_changed, seen_changed
+
+    @staticmethod
+    def _bbox(mask: np.ndarray, r_off: int, c_off: int) -> tuple[int, int, int, int] | None:
+        """``(r0, r1, c0, c1)`` (half-open, offset) of the ``True`` cells, or ``None``."""
+        rows = np.flatnonzero(mask.any(axis=1))
+        if rows.size == 0:
+            return None
+        cols = np.flatnonzero(mask.any(axis=0))
+        return (int(rows[0]) + r_off, int(rows[-1]) + 1 + r_off,
+                int(cols[0]) + c_off, int(cols[-1]) + 1 + c_off)
+
+    def _update_graph(self, belief: np.ndarray) -> None:
+        """Bring the graph state up to date with ``belief``.
+
+        A full rebuild on the first call after a reset (or always without ``incremental``);
+        otherwise only what the cells that differ from the previous belief can change is
+        recomputed (see the class docstring). Records the recomputed nodes in
+        ``last_recomputed``.
+        """
+        n, k = self.num_nodes, self.k
+        rows, cols = self.lattice_shape
+        h, w = belief.shape
+        full = not self.incremental or self._prev_belief is None
+        if full:
+            self._blocked = np.zeros((h, w), dtype=bool)
+            self._frontier = np.zeros((h, w), dtype=bool)
+            self._occupied = np.zeros((h, w), dtype=bool)
+            self._active = np.zeros(n, dtype=bool)
+            self._neighbors = np.repeat(np.arange(n, dtype=np.int64)[:, None], k, axis=1)
+            self._real = np.zeros((n, k), dtype=bool)
+            self._edge = np.zeros((n, k), dtype=bool)
+            self._raw_utility = np.zeros(n, dtype=np.int64)
+            self._utility_valid = np.zeros(n, dtype=bool)
+            window: tuple[int, int, int, int] | None = (0, h, 0, w)
+        else:
+            changed = self._bbox(belief != self._prev_belief, 0, 0)
+            if changed is None:
+                window = None
+            else:
+                m = self._influence_cells()
+                window = (max(changed[0] - m, 0), min(changed[1] + m, h),
+                          max(changed[2] - m, 0), min(changed[3] + m, w))
+        self._prev_belief = belief.copy()
+        in_window, knn, edges = (np.zeros(n, dtype=bool) for _ in range(3))
+        if window is not None:
+            r0, r1, c0, c1 = window
+            blocked_changed, seen_changed = self._refresh_maps(belief, window)
+            nr, nc = self._node_rc[:, 0], self._node_rc[:, 1]
+            in_window = (nr >= r0) & (nr < r1) & (nc >= c0) & (nc < c1)
+            idx = np.flatnonzero(in_window)
+            flat = self._node_flat[idx]
+            new_active = (belief.reshape(-1)[flat] == FREE) & ~self._blocked.reshape(-1)[flat]
+            flipped = idx[new_active != self._active[idx]]
+            self._active[idx] = new_active
+            # k-NN lists: a node's list changes only when its own activity flips or a flipped
+            # node lies no farther than its current k-th neighbour (any, if it has fewer).
+            if full:
+                knn = np.ones(n, dtype=bool)
+            else:
+                knn = np.zeros(n, dtype=bool)
+                if flipped.size:
+                    cand = np.flatnonzero(self._active)
+                    last = self._neighbors[cand, k - 1]
+                    kth2 = np.where(self._real[cand, k - 1],
+                                    ((self._node_xy[cand] - self._node_xy[last]) ** 2).sum(axis=1),
+                                    np.inf)
+                    fx, fy = self._node_xy[flipped, 0], self._node_xy[flipped, 1]
+                    d2 = (self._node_xy[cand, 0, None] - fx) ** 2 \
+                        + (self._node_xy[cand, 1, None] - fy) ** 2
+                    knn[cand[(d2 <= kth2[:, None] * (1 + 1e-9) + 1e-12).any(axis=1)]] = True
+                    knn[flipped] = True
+            _knn_kernel(self._active.reshape(rows, cols), self._offsets, k,
+                        np.flatnonzero(knn).astype(np.int64), self._neighbors, self._real)
+            # Edges: the new lists, and every real segment whose cells' bounding box meets the
+            # bounding box of the cells whose blocked status changed.
+            edges = knn.copy()
+            bb = self._bbox(blocked_changed, r0, c0)
+            if bb is not None and not full:
+                rows_with = np.flatnonzero(self._real[:, 0])  # nodes with a real slot
+                sr, sc = self._seg_rc[:, 0], self._seg_rc[:, 1]
+                ri, ci = sr[rows_with, None], sc[rows_with, None]
+                nb = self._neighbors[rows_with]
+                rj, cj = sr[nb], sc[nb]
+                meets = (np.minimum(ri, rj) < bb[1]) & (np.maximum(ri, rj) >= bb[0]) \
+                    & (np.minimum(ci, cj) < bb[3]) & (np.maximum(ci, cj) >= bb[2])
+                edges[rows_with[(meets & self._real[rows_with]).any(axis=1)]] = True
+            _edges_kernel(self._blocked, self._node_g, self._neighbors, self._real,
+                          np.flatnonzero(edges).astype(np.int64), self._edge)
+            # Utilities go stale within sensor range (plus a cell) of a cell whose frontier or
+            # occupied status changed: the rectangle around those cells, in cell units.
+            bb = self._bbox(seen_changed, r0, c0)
+            if bb is not None:
+                gx, gy = self._node_g[:, 0], self._node_g[:, 1]
+                dx = np.maximum(np.maximum(bb[2] - gx, gx - bb[3]), 0.0)
+                dy = np.maximum(np.maximum(bb[0] - gy, gy - bb[1]), 0.0)
+                reach = self.sensor_range_m / self.grid.resolution_m + 1.0
+                self._utility_valid &= dx * dx + dy * dy > reach * reach
+        need = np.flatnonzero(self._active & ~self._visited & ~self._utility_valid)
+        if need.size:
+            flat = np.flatnonzero(self._frontier)  # row-major, as np.argwhere
+            frontier_rc = np.stack(np.divmod(flat, w), axis=1).astype(np.int64)
+            if frontier_rc.size:
+                _utility_kernel(self._occupied, self._node_g, need.astype(np.int64),
+                                frontier_rc, self.sensor_range_m / self.grid.resolution_m,
+                                self._raw_utility)
+            else:
+                self._raw_utility[need] = 0
+            self._utility_valid[need] = True
+        utility_mask = np.zeros(n, dtype=bool)
+        utility_mask[need] = True
+        self.last_recomputed = {"activity": in_window, "neighbors": knn, "edges": edges,
+                                "utility": utility_mask}
+
     def graph_observation(self, belief: torch.Tensor | np.ndarray,
                           pose: torch.Tensor | np.ndarray) -> dict[str, torch.Tensor]:
         """The graph keys for one belief and pose (also updates the visited set with the pose).
 
-        Usable without an environment; :meth:`reset_state` starts a new episode.
+        Usable without an environment; :meth:`reset_state` starts a new episode (and makes the
+        next call rebuild the graph from scratch).
         """
         belief, pose = self._check_inputs(belief, pose)
         xy = pose[:2]
         self._update_visited(xy)
-        n, k = self.num_nodes, self.k
-        rows, cols = self.lattice_shape
-
-        blocked = inflate(belief, self.grid, self.robot_radius_m, self.inflation_margin_m,
-                          unknown_gap_cells=self.unknown_gap_cells)
-        at_node = belief.reshape(-1)[self._node_flat]
-        active = (at_node == FREE) & ~blocked.reshape(-1)[self._node_flat]
-
-        neighbors = np.repeat(np.arange(n, dtype=np.int64)[:, None], k, axis=1)
-        real = np.zeros((n, k), dtype=bool)
-        _knn_kernel(active.reshape(rows, cols), self._offsets, k, neighbors, real)
-        edge = np.zeros((n, k), dtype=bool)
-        _edges_kernel(blocked, self._node_g, neighbors, real, edge)
-
-        utility = np.zeros(n, dtype=np.float64)
-        seen_from = np.flatnonzero(active & ~self._visited)
-        if seen_from.size:
-            planning = fill_unknown_gaps(belief, self.unknown_gap_cells)
-            frontier_rc = np.argwhere(frontier_mask(planning)).astype(np.int64)
-            if frontier_rc.size:
-                out = np.zeros(n, dtype=np.int64)
-                _utility_kernel(belief == OCCUPIED, self._node_g, seen_from.astype(np.int64),
-                                frontier_rc, self.sensor_range_m / self.grid.resolution_m, out)
-                utility = out.astype(np.float64)
+        n = self.num_nodes
+        self._update_graph(belief)
+        active = self._active.copy()
+        neighbors = self._neighbors.copy()
+        real = self._real
+        edge = self._edge.copy()
+        utility = np.where(active & ~self._visited, self._raw_utility, 0).astype(np.float64)
         utility[utility < self.min_utility] = 0.0
 
         d2 = ((self._node_xy - xy) ** 2).sum(axis=1)
@@ -459,10 +643,11 @@ class GraphAugmentation(Transform):
         return self._last
 
     def reset_state(self) -> None:
-        """Forget the visited set and the previous pose (a new episode)."""
+        """Forget the visited set, the previous pose and the previous belief (a new episode)."""
         self._visited[:] = False
         self._prev_xy = None
         self._last = None
+        self._prev_belief = None
 
     # ------------------------------------------------------------------ TorchRL hooks
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
