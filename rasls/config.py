@@ -280,6 +280,9 @@ class EpisodeConfig:
     """Consecutive failed navigations that end the episode as a crash."""
     episodes_per_scene: int = 5
     """With several scenes, the environment moves to the next one after this many episodes."""
+    path_points: int = 32
+    """Points of the step's executed path (``path_xy``, evenly spaced by arc length) in the
+    observation."""
 
     def __post_init__(self) -> None:
         require(isinstance(self.max_decision_steps, int) and self.max_decision_steps >= 1,
@@ -287,7 +290,7 @@ class EpisodeConfig:
                 self.max_decision_steps)
         require(0 < self.success_coverage <= 1, "EpisodeConfig", "success_coverage",
                 "must lie in (0, 1]", self.success_coverage)
-        for name in ("crash_after_failures", "episodes_per_scene"):
+        for name in ("crash_after_failures", "episodes_per_scene", "path_points"):
             value = getattr(self, name)
             require(isinstance(value, int) and value >= 1, "EpisodeConfig", name,
                     "must be an integer >= 1", value)

@@ -151,6 +151,24 @@ def test_visited_follows_a_straight_drive_and_reset_clears_it():
     np.testing.assert_array_equal(g[K.NODE_VISITED].numpy(), expected)
 
 
+def test_visited_follows_the_reported_path_around_a_corner():
+    grid = GridGeometry(0.0, 0.0, RES, 80, 80)
+    belief = np.full(grid.shape, FREE, np.uint8)
+    t = GraphAugmentation(grid, lattice_shape=(10, 10), k=4, visited_radius_m=0.31)
+    start, corner, end = np.array([0.3, 0.3]), np.array([3.7, 0.3]), np.array([3.7, 3.7])
+    t.graph_observation(belief, np.array([*start, 0.0]))
+    path = np.stack([start, corner, end])
+    g = t.graph_observation(belief, np.array([*end, 0.0]), torch.tensor(path))
+    xy = lattice_positions(grid, (10, 10))
+    s = np.linspace(0, 1, 5000)[:, None]
+    dense = np.concatenate([start + s * (corner - start), corner + s * (end - corner)])
+    expected = np.linalg.norm(xy[:, None] - dense[None], axis=-1).min(axis=1) <= 0.31
+    np.testing.assert_array_equal(g[K.NODE_VISITED].numpy(), expected)
+    # The chord from start to end was not driven: the lattice node at (2.2, 1.8) lies by it.
+    near_chord = np.argmin(np.linalg.norm(xy - [2.2, 1.8], axis=1))
+    assert not g[K.NODE_VISITED][near_chord]
+
+
 def test_current_node_action_mask_and_inverse():
     grid, belief = l_room()
     t = GraphAugmentation(grid, lattice_shape=(8, 8), k=8, unknown_gap_cells=0)

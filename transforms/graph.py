@@ -25,6 +25,7 @@ that those changes can affect, are recomputed; the result equals a full rebuild 
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -254,9 +255,9 @@ class GraphAugmentation(Transform):
       ``unknown_gap_cells`` filled (as the navigator and the frontier planner see it; 0 uses the
       raw belief);
     - ``node_visited`` ``bool [N]``: candidates within ``visited_radius_m`` of the path driven since
-      the reset. The observation carries only the pose, so the path is approximated by the
-      straight segments between consecutive observed poses (the exact point-to-segment distance
-      is used); a path that bends away from the chord marks nodes near the chord instead;
+      the reset: the polyline ``path_xy`` when the environment reports it (the waypoint
+      environment does), else the straight segments between consecutive observed poses (exact
+      point-to-segment distances either way);
     - ``current_node`` ``int64 [1]``: the active node nearest the robot (the nearest candidate when
       no node is active);
     - ``action_mask`` ``bool [k]``: the current node's valid slots, ``neighbor_mask[current]``.
@@ -306,6 +307,9 @@ class GraphAugmentation(Transform):
         utility_scale: divisor of the utility feature.
         visited_radius_m: distance from the driven path within which a node counts as visited.
         belief_key, pose_key, action_key: input and action keys.
+        path_key: the step's driven path ``float32 [P, 2]`` (metres), used for the visited flags
+            when the environment provides it; otherwise the straight segment between consecutive
+            poses stands for the path.
         incremental: update the graph from the previous step's (default) rather than rebuilding
             it; both give the same observations.
 
@@ -344,6 +348,7 @@ class GraphAugmentation(Transform):
         belief_key: str = K.BELIEF,
         pose_key: str = K.POSE,
         action_key: str = "action",
+        path_key: str = "path_xy",
         incremental: bool = True,
     ) -> None:
         lattice_shape = tuple(int(v) for v in lattice_shape)
@@ -386,6 +391,7 @@ class GraphAugmentation(Transform):
         self.belief_key = belief_key
         self.pose_key = pose_key
         self.action_key = action_key
+        self.path_key = path_key
 
         rows, cols = lattice_shape
         sx, sy = grid.size_m
@@ -432,9 +438,16 @@ class GraphAugmentation(Transform):
                              f"{pose.tolist()}")
         return np.ascontiguousarray(belief), pose
 
-    def _update_visited(self, xy: np.ndarray) -> None:
-        start = xy if self._prev_xy is None else self._prev_xy
-        self._visited |= _distance_to_segment(self._node_xy, start, xy) <= self.visited_radius_m
+    def _update_visited(self, xy: np.ndarray, path_xy: np.ndarray | None = None) -> None:
+        """Mark the nodes near the path driven since the last call: ``path_xy`` ``[P, 2]`` when
+        the environment reports it, else the straight segment from the previous pose."""
+        if path_xy is None or len(path_xy) == 0:
+            start = xy if self._prev_xy is None else self._prev_xy
+            path_xy = np.stack([start, xy])
+        elif len(path_xy) == 1:
+            path_xy = np.concatenate([path_xy, path_xy])
+        for a, b in itertools.pairwise(path_xy):
+            self._visited |= _distance_to_segment(self._node_xy, a, b) <= self.visited_radius_m
         self._prev_xy = xy.copy()
 
     def _influence_cells(self) -> int:
@@ -594,15 +607,21 @@ class GraphAugmentation(Transform):
                                 "utility": utility_mask}
 
     def graph_observation(self, belief: torch.Tensor | np.ndarray,
-                          pose: torch.Tensor | np.ndarray) -> dict[str, torch.Tensor]:
-        """The graph keys for one belief and pose (also updates the visited set with the pose).
+                          pose: torch.Tensor | np.ndarray,
+                          path_xy: torch.Tensor | np.ndarray | None = None,
+                          ) -> dict[str, torch.Tensor]:
+        """The graph keys for one belief and pose (also updates the visited set with the path
+        driven since the last call, ``path_xy`` ``[P, 2]`` metres, or the pose alone).
 
         Usable without an environment; :meth:`reset_state` starts a new episode (and makes the
         next call rebuild the graph from scratch).
         """
         belief, pose = self._check_inputs(belief, pose)
         xy = pose[:2]
-        self._update_visited(xy)
+        if isinstance(path_xy, torch.Tensor):
+            path_xy = path_xy.detach().cpu().numpy()
+        self._update_visited(xy, None if path_xy is None
+                             else np.asarray(path_xy, dtype=np.float64).reshape(-1, 2))
         n = self.num_nodes
         self._update_graph(belief)
         active = self._active.copy()
@@ -656,7 +675,7 @@ class GraphAugmentation(Transform):
         if belief is None or pose is None:
             missing = self.belief_key if belief is None else self.pose_key
             raise KeyError(f"GraphAugmentation: the tensordict has no {missing!r} entry")
-        graph = self.graph_observation(belief, pose)
+        graph = self.graph_observation(belief, pose, next_tensordict.get(self.path_key, None))
         device = next_tensordict.device
         if device is not None:
             graph = {key: value.to(device) for key, value in graph.items()}

@@ -53,9 +53,9 @@ class OfficeGymEnv(gym.Env):
 
     ## Observation space
     ``Dict`` with the keys of :class:`RASLSEnv`: ``belief`` and ``semantic`` (``uint8`` H x W),
-    ``pose`` (3,), ``travel_m``, ``elapsed_s``, ``episode_travel_m``, ``episode_time_s``,
-    ``coverage`` (1,) float32; ``collision``, ``nav_failed`` (0/1), ``nav_status`` and
-    ``decision_step`` as ``Discrete``.
+    ``pose`` (3,), ``path_xy`` (P, 2), ``travel_m``, ``elapsed_s``, ``episode_travel_m``,
+    ``episode_time_s``, ``coverage`` (1,) float32; ``collision``, ``nav_failed`` (0/1),
+    ``nav_status`` and ``decision_step`` as ``Discrete``.
 
     ## Rewards
     The newly known free area of the step in square metres.

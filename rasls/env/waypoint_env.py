@@ -15,7 +15,12 @@ from rasls.config import WorldConfig
 from rasls.env.render import render_episode
 from rasls.env.simulation import OfficeSimulation, map_grid_for
 from rasls.mapping.cells import FREE, OCCUPIED
-from rasls.navigation.navigator import NavigationResult, NavigationStatus, Navigator
+from rasls.navigation.navigator import (
+    NavigationResult,
+    NavigationStatus,
+    Navigator,
+    resample_path,
+)
 from rasls.scene.loader import check_scene
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
 from rasls.sim.detector import Detector
@@ -45,6 +50,9 @@ class RASLSEnv(EnvBase):
     - ``collision``, ``nav_failed``: ``bool [1]`` this step's navigation collided / did not reach.
     - ``nav_status``: ``int64 [1]`` a :class:`NavigationStatus` code.
     - ``decision_step``: ``int64 [1]`` decisions taken so far in the episode (0 after a reset).
+    - ``path_xy``: ``float32 [P, 2]`` the step's driven path as the SLAM estimates it, resampled
+      to ``episode.path_points`` points evenly spaced by arc length (the pose, repeated, after a
+      reset).
     - ``coverage``: ``float32 [1]`` known-free share of the reachable free area (ground truth).
 
     ## Rewards
@@ -116,6 +124,8 @@ class RASLSEnv(EnvBase):
             nav_status=Categorical(len(NavigationStatus), shape=(1,), dtype=torch.int64),
             decision_step=Bounded(0, self.world_config.episode.max_decision_steps, shape=(1,),
                                   dtype=torch.int64),
+            path_xy=Unbounded(shape=(self.world_config.episode.path_points, 2),
+                              dtype=torch.float32),
         )
         self.action_spec = Bounded(
             low=torch.tensor([x0, y0], dtype=torch.float32),
@@ -176,6 +186,9 @@ class RASLSEnv(EnvBase):
             "nav_failed": torch.tensor([status != NavigationStatus.REACHED]),
             "nav_status": torch.tensor([int(status)], dtype=torch.int64),
             "decision_step": torch.tensor([self._steps], dtype=torch.int64),
+            "path_xy": torch.tensor(resample_path(
+                nav.estimated_trajectory[:, :2] if nav else sim.pose_estimate[None, :2],
+                self.world_config.episode.path_points), dtype=torch.float32),
         }
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:

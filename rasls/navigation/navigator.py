@@ -67,6 +67,8 @@ class NavigationResult:
     Attributes:
         status: how it ended.
         trajectory: ``[T, 3]`` true poses ``(x_m, y_m, yaw_rad)``, first = where it started.
+        estimated_trajectory: ``[T, 3]`` the same instants as the SLAM estimates them (what the
+            robot itself knows of its path).
         path_length_m: length of the executed trajectory (true poses).
         duration_s: simulated time spent driving and turning (planning takes no simulated time).
         planned_path_xy: the last global plan ``[n, 2]`` in metres (empty when none was found).
@@ -79,6 +81,7 @@ class NavigationResult:
     duration_s: float
     planned_path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     replans: int = 0
+    estimated_trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def reached(self) -> bool:
@@ -107,6 +110,22 @@ def _path_blocked(path_xy: np.ndarray, blocked: np.ndarray, grid: GridGeometry,
     cells = grid.world_to_cell(points)
     inside = grid.contains_cell(cells)
     return bool(blocked[cells[inside, 0], cells[inside, 1]].any())
+
+
+def resample_path(path_xy: np.ndarray, count: int) -> np.ndarray:
+    """``count`` points ``[count, 2]`` evenly spaced by arc length along the polyline
+    ``path_xy`` (``[n, 2]``, n >= 1; a single point is repeated).
+
+    Example:
+        >>> resample_path(np.array([[0.0, 0.0], [2.0, 0.0]]), 3).tolist()
+        [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]
+    """
+    path_xy = np.asarray(path_xy, dtype=np.float64).reshape(-1, 2)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path_xy, axis=0), axis=1))])
+    if arc[-1] <= 0.0:
+        return np.repeat(path_xy[:1], count, axis=0)
+    at = np.linspace(0.0, arc[-1], count)
+    return np.stack([np.interp(at, arc, path_xy[:, 0]), np.interp(at, arc, path_xy[:, 1])], -1)
 
 
 class Navigator:
@@ -139,12 +158,14 @@ class Navigator:
         goal_xy = np.asarray(goal_xy, dtype=np.float64)
         start_time = base.time_s
         poses = [base.true_pose]
+        estimates = [base.pose_estimate]
 
         def finish(status: NavigationStatus, plan_xy: np.ndarray, replans: int) -> NavigationResult:
             trajectory = np.array(poses)
             steps = np.linalg.norm(np.diff(trajectory[:, :2], axis=0), axis=1)
             return NavigationResult(status, trajectory, float(steps.sum()),
-                                    base.time_s - start_time, plan_xy, replans)
+                                    base.time_s - start_time, plan_xy, replans,
+                                    np.array(estimates))
 
         use_detections = True
         plan = self._plan(base.blocked(), base, goal_xy)
@@ -165,6 +186,7 @@ class Navigator:
             linear, angular = self.follower.command(base.pose_estimate)
             collided = base.tick(linear, angular)
             poses.append(base.true_pose)
+            estimates.append(base.pose_estimate)
             if collided:
                 return finish(NavigationStatus.COLLISION, plan.path_xy, replans)
             due = base.time_s - last_plan_s >= cfg.replan_period_s
