@@ -15,7 +15,8 @@ and camera at their configured rates during motion, all in one process on one th
 - ``camera_render_ms``, ``lidar_raycast_ms``: the rendering and ray-casting parts alone;
 - ``graph_update_ms``: one full graph update (:class:`rasls.transforms.GraphAugmentation`, 900
   candidates, k = 20, utility included) on the belief after the random steps, and
-  ``graph_update_ms_by_candidates`` for 900, 1600 and 3600 candidates;
+  ``graph_update_ms_by_candidates`` for 900, 1600 and 3600 candidates and
+  ``graph_update_ms_by_map_side_cells`` for 200, 320 and 480 cell maps (900 candidates);
 - ``diffmap_reward_ms``: the differential-map filter (``filter_new_area``) on the beliefs before and
   after one decision step, cropped to 300 x 300 cells.
 """
@@ -107,6 +108,8 @@ def decision_figures(env: RASLSEnv, steps: int, seed: int) -> dict[str, float]:
 
 GRAPH_LATTICES = ((30, 30), (40, 40), (60, 60))
 """Candidate lattices the graph-update figure is measured on (900, 1600, 3600 nodes)."""
+GRAPH_MAP_SIDES_CELLS = (200, 320, 480)
+"""Map sides (cells) the graph-update figure is measured on, with 900 candidates."""
 
 
 def graph_figures(env: RASLSEnv, repeats: int) -> dict[str, object]:
@@ -123,7 +126,22 @@ def graph_figures(env: RASLSEnv, repeats: int) -> dict[str, object]:
             graph.graph_observation(belief, pose)
 
         by_size[str(shape[0] * shape[1])] = _ms_per_call(update, repeats)
-    return {"graph_update_ms": by_size["900"], "graph_update_ms_by_candidates": by_size}
+    by_map: dict[str, float] = {}
+    for side in GRAPH_MAP_SIDES_CELLS:
+        # The same office, cropped or padded with unknown cells to a side x side map.
+        grid = dataclasses.replace(env.grid, height_cells=side, width_cells=side)
+        resized = np.zeros((side, side), dtype=belief.dtype)  # UNKNOWN
+        rows, cols = min(side, belief.shape[0]), min(side, belief.shape[1])
+        resized[:rows, :cols] = belief[:rows, :cols]
+        graph = GraphAugmentation(grid)
+
+        def update_map(graph: GraphAugmentation = graph, resized: np.ndarray = resized) -> None:
+            graph.reset_state()
+            graph.graph_observation(resized, pose)
+
+        by_map[str(side)] = _ms_per_call(update_map, repeats)
+    return {"graph_update_ms": by_size["900"], "graph_update_ms_by_candidates": by_size,
+            "graph_update_ms_by_map_side_cells": by_map}
 
 
 DIFFMAP_CELLS = 300
