@@ -70,3 +70,19 @@ def test_chain_in_a_parallel_env():
     env.set_seed(0)
     check_env_specs(env)
     env.close()
+
+
+def test_terms_start_afresh_after_an_automatic_reset():
+    env = rasls.make_env("val", **SHORT)
+    env.set_seed(1)
+    rollout = env.rollout(6, break_when_any_done=False)
+    done = rollout["next", "done"].squeeze(-1)
+    first = int(done.nonzero()[0]) + 1  # the step after the first episode ended
+    assert first < 6
+    scale = ChainConfig().travel_scale
+    travel = rollout["next", "travel_m"][first]
+    torch.testing.assert_close(rollout["next", "reward_terms", "travel"][first], -scale * travel)
+    torch.testing.assert_close(rollout["next", "episode_reward"][first],
+                               rollout["next", "reward"][first])
+    assert int(rollout["decision_step"][first]) == 0
+    env.close()

@@ -356,3 +356,16 @@ def test_incremental_update_recomputes_only_near_a_change():
     inc.reset_state()
     inc.graph_observation(belief, pose)
     assert inc.last_recomputed["activity"].all() and inc.last_recomputed["neighbors"].all()
+
+
+def test_a_clone_shares_no_state_with_the_original():
+    grid = GridGeometry(0.0, 0.0, RES, 80, 80)
+    belief = np.full(grid.shape, FREE, np.uint8)
+    original = GraphAugmentation(grid, lattice_shape=(10, 10), k=4)
+    original.graph_observation(belief, np.array([0.3, 0.3, 0.0]))
+    visited = original.graph_observation(belief, np.array([3.5, 3.5, 0.0]))[K.NODE_VISITED]
+    copy = original.clone()
+    copy.graph_observation(belief, np.array([0.3, 3.5, 0.0]))
+    copy.reset_state()
+    again = original.graph_observation(belief, np.array([3.5, 3.5, 0.0]))[K.NODE_VISITED]
+    np.testing.assert_array_equal(again.numpy(), visited.numpy())

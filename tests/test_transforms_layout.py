@@ -329,3 +329,20 @@ def test_encoding_then_matching_in_one_chain():
     rollout = env.rollout(2)
     assert rollout["next", NODE_CODES].tolist() == [[3, 2], [3, 2]]
     assert rollout["next", LAYOUT_TERM].flatten().tolist() == [3.0, 0.0]
+
+
+def test_an_object_detected_on_an_already_active_node_counts():
+    """The floor under a node is often known before its desk is detected: a code that changes
+    from 0 to a desk next to an explored chair is a new match."""
+    graph = {"neighbors": torch.tensor([[1], [0]]),
+             "neighbor_mask": torch.ones(2, 1, dtype=torch.bool)}
+    before = TensorDict(node_mask=torch.tensor([True, True]), node_codes=torch.tensor([0, 3]),
+                        **graph)
+    after = TensorDict(node_mask=torch.tensor([True, True]), node_codes=torch.tensor([2, 3]),
+                       reward=torch.zeros(1), **graph)
+    out = LayoutMatchReward(alpha=0.5)._step(before, after)
+    assert out["reward_terms", "layout"].tolist() == [0.5]
+    # Nothing changed: no new node, no reward.
+    again = LayoutMatchReward(alpha=0.5)._step(after.clone(), after.clone().set(
+        "reward", torch.zeros(1)))
+    assert again["reward_terms", "layout"].tolist() == [0.0]

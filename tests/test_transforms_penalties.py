@@ -228,3 +228,15 @@ def test_reward_term_key_and_scalar_spec() -> None:
     assert set(spec["reward_terms"].keys()) == {"map", "travel"}  # the existing entry stays
     assert spec["reward_terms", "travel"].shape == (2, 1)
     assert spec["flat"].dtype == torch.float32
+
+
+def test_forward_refuses_a_transition_that_already_holds_the_term():
+    from tensordict import TensorDict
+
+    from rasls.transforms import CollisionPenalty
+
+    td = TensorDict({"next": {"nav_failed": torch.tensor([True]), "reward": torch.zeros(1)}}, [])
+    once = CollisionPenalty(-20.0).forward(td)
+    assert once["next", "reward"].item() == -20.0
+    with pytest.raises(RuntimeError, match="count it twice"):
+        CollisionPenalty(-20.0).forward(once)

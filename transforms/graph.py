@@ -662,13 +662,23 @@ class GraphAugmentation(Transform):
         return self._last
 
     def reset_state(self) -> None:
-        """Forget the visited set, the previous pose and the previous belief (a new episode)."""
-        self._visited[:] = False
+        """Forget the visited set, the previous pose and the previous belief (a new episode).
+
+        New arrays, not cleared ones: a clone of the transform must never share its state.
+        """
+        self._visited = np.zeros(self.num_nodes, dtype=bool)
         self._prev_xy = None
         self._last = None
         self._prev_belief = None
 
     # ------------------------------------------------------------------ TorchRL hooks
+    def clone(self) -> GraphAugmentation:
+        """A copy for another environment, starting from a fresh episode state (TorchRL's
+        default clone is shallow and would share the visited set and the graph caches)."""
+        copy = super().clone()
+        copy.reset_state()
+        return copy
+
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
         belief = next_tensordict.get(self.belief_key, None)
         pose = next_tensordict.get(self.pose_key, None)

@@ -207,10 +207,11 @@ class LayoutMatchReward(RewardTermTransform):
     Reads ``"node_mask"`` and ``"node_codes"`` at t and t+1 and ``"neighbors"`` /
     ``"neighbor_mask"`` at t+1 (as written by ``GraphAugmentation`` and
     :class:`~rasls.transforms.semantic.SemanticPrimeEncoding`, which must come before it). New
-    nodes are active at t+1 but not at t (their codes at t+1); explored nodes are active at t
-    (their codes at t: objects known before the step). Writes ``r_o`` to
-    ``("reward_terms", "layout")`` (``float32 [1]``, declared in the observation spec like
-    ``RewardSum``'s episode reward, 0 after a reset) and adds it into ``"reward"``.
+    nodes carry objects at t+1 and either became active in the step or changed their code (an
+    object is often detected after the floor under its node is known); explored nodes are the
+    other nodes active at t, with their codes at t (objects known before the step). Writes
+    ``r_o`` to ``("reward_terms", "layout")`` (``float32 [1]``, declared in the observation spec
+    like ``RewardSum``'s episode reward, 0 after a reset) and adds it into ``"reward"``.
 
     Args:
         alpha: reward per match (0 turns the term off while keeping its log entry).
@@ -250,11 +251,15 @@ class LayoutMatchReward(RewardTermTransform):
         mask_n = self._read(next_tensordict, NODE_MASK, "t+1").cpu().numpy().astype(bool)
         codes_t = self._read(tensordict, NODE_CODES, "t").cpu().numpy()
         codes_n = self._read(next_tensordict, NODE_CODES, "t+1").cpu().numpy()
-        codes = np.where(mask_t, codes_t, codes_n)
-        new = mask_n & ~mask_t & (codes_n != 0)
+        # New: nodes that became active, or whose objects changed, with objects at t+1. An object
+        # is often detected after the floor under its node is known, so a changed code on an
+        # already active node is a discovery too. Explored: the other nodes active at t.
+        new = mask_n & (codes_n != 0) & (~mask_t | (codes_n != codes_t))
+        explored = mask_t & ~new
+        codes = np.where(new, codes_n, codes_t)
         return layout_match_count(self._read(next_tensordict, NEIGHBORS, "t+1"),
                                   self._read(next_tensordict, NEIGHBOR_MASK, "t+1"), codes, new,
-                                  mask_t, self.prior, self.primes, self.depth)
+                                  explored, self.prior, self.primes, self.depth)
 
     def _term(self, tensordict: TensorDictBase,
               next_tensordict: TensorDictBase) -> torch.Tensor:

@@ -137,6 +137,11 @@ class RewardTermTransform(Transform):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         next_tensordict = tensordict.get("next")
+        if self.term_key in next_tensordict.keys(include_nested=True):
+            raise RuntimeError(
+                f"{type(self).__name__}: the transition already holds {self.term_key!r}; its "
+                "reward includes the term (collected through the chain), adding it again would "
+                "count it twice")
         tensordict.set("next", self._step(tensordict, next_tensordict))
         return tensordict
 
