@@ -253,15 +253,7 @@ class DifferentialMapReward(RewardTermTransform):
     def _term(self, tensordict: TensorDictBase,
               next_tensordict: TensorDictBase) -> torch.Tensor:
         """The filtered new area (and, with ``raw_key``, writes the raw count into ``t+1``)."""
-        before = self._read(tensordict, self.in_keys[0], "t")
-        after = self._read(next_tensordict, self.in_keys[0], "t+1")
-        if before.shape != after.shape or before.ndim < 2:
-            raise ValueError(f"{type(self).__name__}: {self.in_keys[0]!r} must be [*batch, H, W] "
-                             f"maps of one shape, got {tuple(before.shape)} at t and "
-                             f"{tuple(after.shape)} at t+1")
-        batch = before.shape[:-2]
-        b0 = before.detach().cpu().numpy().reshape(-1, *before.shape[-2:])
-        b1 = after.detach().cpu().numpy().reshape(-1, *after.shape[-2:])
+        b0, b1, batch = self._map_pair(tensordict, next_tensordict)
         kept = [int(np.count_nonzero(filter_new_area(x, y, self.threshold, self.open_kernel)))
                 for x, y in zip(b0, b1, strict=True)]
         if self.raw_key is not None:

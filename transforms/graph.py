@@ -40,7 +40,7 @@ from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
 from rasls.mapping.frontiers import frontier_mask
 from rasls.mapping.grid import GridGeometry
 from rasls.mapping.kernels import disc_kernel
-from rasls.mapping.occupancy import walk_start
+from rasls.mapping.occupancy import walk_start, walk_step
 from rasls.navigation.costmap import fill_unknown_gaps, inflate
 
 from . import keys as K
@@ -108,21 +108,8 @@ def _line_clear(blocked: np.ndarray, gx0: float, gy0: float, gx1: float, gy1: fl
             return False
         if nx == 0 and ny == 0:
             return True
-        if nx > 0 and ny > 0 and t_max_x == t_max_y:  # exactly through a corner: diagonal step
-            c += step_c
-            r += step_r
-            t_max_x += t_delta_x
-            t_max_y += t_delta_y
-            nx -= 1
-            ny -= 1
-        elif nx > 0 and (ny == 0 or t_max_x < t_max_y):
-            c += step_c
-            t_max_x += t_delta_x
-            nx -= 1
-        else:
-            r += step_r
-            t_max_y += t_delta_y
-            ny -= 1
+        c, r, t_max_x, t_max_y, nx, ny = walk_step(c, r, t_max_x, t_max_y, nx, ny, step_c,
+                                                   step_r, t_delta_x, t_delta_y)
 
 
 @numba.njit(cache=True, nogil=True)

@@ -162,14 +162,6 @@ class FrontierCountReward(RewardTermTransform):
 
     def _term(self, tensordict: TensorDictBase,
               next_tensordict: TensorDictBase) -> torch.Tensor:
-        before = self._read(tensordict, self.in_keys[0], "t")
-        after = self._read(next_tensordict, self.in_keys[0], "t+1")
-        if before.shape != after.shape or before.ndim < 2:
-            raise ValueError(f"{type(self).__name__}: {self.in_keys[0]!r} must be [*batch, H, W] "
-                             f"maps of one shape, got {tuple(before.shape)} at t and "
-                             f"{tuple(after.shape)} at t+1")
-        batch = before.shape[:-2]
-        b0 = before.detach().cpu().numpy().reshape(-1, *before.shape[-2:])
-        b1 = after.detach().cpu().numpy().reshape(-1, *after.shape[-2:])
+        b0, b1, batch = self._map_pair(tensordict, next_tensordict)
         counts = [removed_frontier_count(x, y) for x, y in zip(b0, b1, strict=True)]
         return torch.tensor(counts, dtype=torch.float32).reshape(*batch, 1) * self.scale

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
 import torch
 from tensordict import TensorDictBase, unravel_key
 from tensordict.utils import NestedKey
@@ -149,6 +150,19 @@ class RewardTermTransform(Transform):
         for key in (self.term_key, *self.extra_keys):
             add_scalar_spec(observation_spec, key)
         return observation_spec
+
+    def _map_pair(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase
+                  ) -> tuple[np.ndarray, np.ndarray, torch.Size]:
+        """The map ``in_keys[0]`` at t and t+1 as numpy ``[B, H, W]`` stacks, and the batch."""
+        before = self._read(tensordict, self.in_keys[0], "t")
+        after = self._read(next_tensordict, self.in_keys[0], "t+1")
+        if before.shape != after.shape or before.ndim < 2:
+            raise ValueError(f"{type(self).__name__}: {self.in_keys[0]!r} must be [*batch, H, W] "
+                             f"maps of one shape, got {tuple(before.shape)} at t and "
+                             f"{tuple(after.shape)} at t+1")
+        b0 = before.detach().cpu().numpy().reshape(-1, *before.shape[-2:])
+        b1 = after.detach().cpu().numpy().reshape(-1, *after.shape[-2:])
+        return b0, b1, before.shape[:-2]
 
     def _read(self, tensordict: TensorDictBase, key: NestedKey, when: str) -> torch.Tensor:
         """``tensordict[key]``, or a ``KeyError`` naming the transform, the key and the time."""

@@ -61,6 +61,20 @@ def walk_start(gx0: float, gy0: float, gx1: float, gy1: float, c: int, r: int, c
     return step_c, step_r, t_delta_x, t_max_x, t_delta_y, t_max_y
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def walk_step(c: int, r: int, t_max_x: float, t_max_y: float, nx: int, ny: int, step_c: int,
+              step_r: int, t_delta_x: float, t_delta_y: float
+              ) -> tuple[int, int, float, float, int, int]:
+    """One Amanatides-Woo step to the next cell crossed (diagonally when the segment passes
+    exactly through a corner); ``nx``/``ny`` count the column/row steps left, which guarantee the
+    walk ends in the end cell even if rounding disagrees."""
+    if nx > 0 and ny > 0 and t_max_x == t_max_y:
+        return c + step_c, r + step_r, t_max_x + t_delta_x, t_max_y + t_delta_y, nx - 1, ny - 1
+    if nx > 0 and (ny == 0 or t_max_x < t_max_y):
+        return c + step_c, r, t_max_x + t_delta_x, t_max_y, nx - 1, ny
+    return c, r + step_r, t_max_x, t_max_y + t_delta_y, nx, ny - 1
+
+
 @numba.njit(cache=True, nogil=True)
 def traverse_cells(gx0: float, gy0: float, gx1: float, gy1: float, out: np.ndarray) -> int:
     """Cells crossed by a segment, in order; coordinates in *cell units* (``x / res``, ``y / res``).
@@ -88,22 +102,8 @@ def traverse_cells(gx0: float, gy0: float, gx1: float, gy1: float, out: np.ndarr
     out[0, 1] = c
     k = 1
     while nx > 0 or ny > 0:
-        # The step counts guarantee the walk ends in the end cell even if rounding disagrees.
-        if nx > 0 and ny > 0 and t_max_x == t_max_y:  # exactly through a corner: diagonal step
-            c += step_c
-            r += step_r
-            t_max_x += t_delta_x
-            t_max_y += t_delta_y
-            nx -= 1
-            ny -= 1
-        elif nx > 0 and (ny == 0 or t_max_x < t_max_y):
-            c += step_c
-            t_max_x += t_delta_x
-            nx -= 1
-        else:
-            r += step_r
-            t_max_y += t_delta_y
-            ny -= 1
+        c, r, t_max_x, t_max_y, nx, ny = walk_step(c, r, t_max_x, t_max_y, nx, ny, step_c,
+                                                   step_r, t_delta_x, t_delta_y)
         out[k, 0] = r
         out[k, 1] = c
         k += 1
@@ -169,21 +169,8 @@ def _insert_scan_kernel(
         while nx > 0 or ny > 0:
             if 0 <= rr < wh and 0 <= cc < ww and marks[rr, cc] == 0:
                 marks[rr, cc] = _MARK_MISS
-            if nx > 0 and ny > 0 and t_max_x == t_max_y:
-                cc += step_c
-                rr += step_r
-                t_max_x += t_delta_x
-                t_max_y += t_delta_y
-                nx -= 1
-                ny -= 1
-            elif nx > 0 and (ny == 0 or t_max_x < t_max_y):
-                cc += step_c
-                t_max_x += t_delta_x
-                nx -= 1
-            else:
-                rr += step_r
-                t_max_y += t_delta_y
-                ny -= 1
+            cc, rr, t_max_x, t_max_y, nx, ny = walk_step(cc, rr, t_max_x, t_max_y, nx, ny,
+                                                         step_c, step_r, t_delta_x, t_delta_y)
         if 0 <= rr < wh and 0 <= cc < ww:
             if hit:
                 marks[rr, cc] = _MARK_HIT
