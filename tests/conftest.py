@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 
 import pytest
+import torch
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
 
 from rasls.scene.model import RobotStart, Scene, SceneObject, Wall
 
@@ -27,3 +30,22 @@ def sofa_room() -> Scene:
     """A sofa 2 m in front of the robot, its front (local +y) facing the robot (yaw = pi/2)."""
     sofa = SceneObject("sofa", (3.5, 2.0), (2.0, 0.9, 0.85), yaw=math.pi / 2)
     return box_room(5.0, 4.0, objects=(sofa,), start=(1.0, 2.0, 0.0))
+
+
+class StubEnv(EnvBase):
+    """Base of the scripted environments the transform tests run in: the subclass declares its
+    observation spec and produces its tensordicts; the action is a dummy ``float32 [1]`` the
+    scripts ignore, the reward ``float32 [1]``; ``full_done`` declares ``truncated`` too."""
+
+    def __init__(self, observation_spec: Composite, full_done: bool = False) -> None:
+        super().__init__(batch_size=torch.Size([]))
+        self.observation_spec = observation_spec
+        self.action_spec = Bounded(0.0, 1.0, shape=(1,), dtype=torch.float32)
+        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
+        if full_done:
+            self.done_spec = Composite(
+                **{key: Categorical(2, shape=(1,), dtype=torch.bool)
+                   for key in ("done", "terminated", "truncated")})
+
+    def _set_seed(self, seed: int | None) -> None:
+        return None

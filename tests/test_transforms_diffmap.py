@@ -6,12 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from conftest import StubEnv
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import Compose, EnvBase, TransformedEnv
+from torchrl.envs import Compose, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
@@ -320,27 +321,19 @@ def test_transform_names_a_missing_belief() -> None:
         DifferentialMapReward(resolution_m=RES)._step(TensorDict({}, []), _td(office()))
 
 
-class GrowingMapEnv(EnvBase):
+class GrowingMapEnv(StubEnv):
     """A tiny fake occupancy-grid environment: each step, four more rows of the map become
     known (free, with an occupied cell at the end of each row), and the robot drives 1 m."""
 
     ROWS_PER_STEP = 4
 
     def __init__(self, shape: tuple[int, int] = (16, 12), steps: int = 3) -> None:
-        super().__init__(batch_size=torch.Size([]))
-        self.map_shape, self.steps = shape, steps
-        self.observation_spec = Composite(
+        super().__init__(Composite(
             belief=Bounded(0, OCCUPIED, shape=shape, dtype=torch.uint8),
             episode_travel_m=Unbounded(shape=(1,), dtype=torch.float32),
             nav_failed=Categorical(2, shape=(1,), dtype=torch.bool),
-        )
-        self.action_spec = Bounded(-1.0, 1.0, shape=(2,), dtype=torch.float32)
-        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
-        self.done_spec = Composite(
-            done=Categorical(2, shape=(1,), dtype=torch.bool),
-            terminated=Categorical(2, shape=(1,), dtype=torch.bool),
-            truncated=Categorical(2, shape=(1,), dtype=torch.bool),
-        )
+        ), full_done=True)
+        self.map_shape, self.steps = shape, steps
 
     def _belief(self) -> torch.Tensor:
         belief = torch.zeros(self.map_shape, dtype=torch.uint8)
@@ -365,9 +358,6 @@ class GrowingMapEnv(EnvBase):
         return TensorDict({**self._obs(), "reward": torch.tensor([10.0]),
                            "done": torch.tensor([over]), "terminated": torch.tensor([over]),
                            "truncated": torch.tensor([False])}, batch_size=[])
-
-    def _set_seed(self, seed: int | None) -> None:
-        return None
 
 
 def test_transformed_env_passes_check_env_specs_and_adds_into_the_env_reward() -> None:

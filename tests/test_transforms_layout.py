@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from conftest import StubEnv
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import Compose, EnvBase, TransformedEnv
+from torchrl.envs import Compose, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from rasls.scene.model import SEMANTIC_CLASSES
@@ -235,19 +236,16 @@ PATH_CODES = [CHAIR, 0, DESK, 0, 0, SOFA * CTABLE]
 """Node t becomes active at step t; the chair at 0 is active from the reset."""
 
 
-class GrowingPathEnv(EnvBase):
+class GrowingPathEnv(StubEnv):
     """A path graph of six nodes revealed one per step, with fixed codes (emits the graph keys)."""
 
     def __init__(self) -> None:
-        super().__init__(batch_size=torch.Size([]))
-        self.observation_spec = Composite(
+        super().__init__(Composite(
             node_mask=Categorical(2, shape=(N_PATH,), dtype=torch.bool),
             node_codes=Bounded(0, 30030, shape=(N_PATH,), dtype=torch.int64),
             neighbors=Bounded(0, N_PATH - 1, shape=(N_PATH, 2), dtype=torch.int64),
             neighbor_mask=Categorical(2, shape=(N_PATH, 2), dtype=torch.bool),
-        )
-        self.action_spec = Bounded(0.0, 1.0, shape=(1,), dtype=torch.float32)
-        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
+        ))
         self._t = 0
 
     def _obs(self) -> dict[str, torch.Tensor]:
@@ -265,9 +263,6 @@ class GrowingPathEnv(EnvBase):
         self._t += 1
         return TensorDict({**self._obs(), REWARD: torch.ones(1)}, [])
 
-    def _set_seed(self, seed: int | None) -> None:
-        pass
-
 
 def test_transformed_env_specs_and_rollout():
     env = TransformedEnv(GrowingPathEnv(), LayoutMatchReward(alpha=0.5))
@@ -282,21 +277,18 @@ def test_transformed_env_specs_and_rollout():
     assert rollout["next", REWARD].flatten().tolist() == [1.0, 1.5, 1.0, 1.0, 1.0]
 
 
-class SemanticPathEnv(EnvBase):
+class SemanticPathEnv(StubEnv):
     """Two lattice nodes one cell apart over a 2 x 4 map; a chair is seen at reset, a desk after
     one step (the semantic layer and the graph come from the environment)."""
 
     def __init__(self) -> None:
-        super().__init__(batch_size=torch.Size([]))
-        self.observation_spec = Composite(
+        super().__init__(Composite(
             semantic=Bounded(0, 63, shape=(2, 4), dtype=torch.uint8),
             node_xy=Unbounded(shape=(2, 2), dtype=torch.float32),
             node_mask=Categorical(2, shape=(2,), dtype=torch.bool),
             neighbors=Bounded(0, 1, shape=(2, 1), dtype=torch.int64),
             neighbor_mask=Categorical(2, shape=(2, 1), dtype=torch.bool),
-        )
-        self.action_spec = Bounded(0.0, 1.0, shape=(1,), dtype=torch.float32)
-        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
+        ))
         self._t = 0
 
     def _obs(self) -> dict[str, torch.Tensor]:
@@ -317,9 +309,6 @@ class SemanticPathEnv(EnvBase):
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         self._t += 1
         return TensorDict({**self._obs(), REWARD: torch.zeros(1)}, [])
-
-    def _set_seed(self, seed: int | None) -> None:
-        pass
 
 
 def test_encoding_then_matching_in_one_chain():

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from conftest import StubEnv
 from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import Compose, EnvBase, RewardSum, TransformedEnv
+from torchrl.envs import Compose, RewardSum, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
@@ -31,25 +32,17 @@ FAILED = [False, True, False]     # step 1 fails its navigation
 ENV_REWARD = 1.0
 
 
-class ScriptedEnv(EnvBase):
+class ScriptedEnv(StubEnv):
     """A fake occupancy-grid environment replaying fixed frames: belief, cumulative travel and
     the navigation-failure flag, with a constant reward; the episode ends after the last frame."""
 
     def __init__(self) -> None:
-        super().__init__(batch_size=torch.Size([]))
-        self.observation_spec = Composite(
+        super().__init__(Composite(
             belief=Bounded(0, OCCUPIED, shape=BELIEFS[0].shape, dtype=torch.uint8),
             episode_travel_m=Unbounded(shape=(1,), dtype=torch.float32),
             nav_failed=Categorical(2, shape=(1,), dtype=torch.bool),
             collision=Categorical(2, shape=(1,), dtype=torch.bool),
-        )
-        self.action_spec = Bounded(-1.0, 1.0, shape=(2,), dtype=torch.float32)
-        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
-        self.done_spec = Composite(
-            done=Categorical(2, shape=(1,), dtype=torch.bool),
-            terminated=Categorical(2, shape=(1,), dtype=torch.bool),
-            truncated=Categorical(2, shape=(1,), dtype=torch.bool),
-        )
+        ), full_done=True)
 
     def _frame(self, done: bool) -> TensorDict:
         i = self._i
@@ -71,9 +64,6 @@ class ScriptedEnv(EnvBase):
         frame = self._frame(self._i == len(BELIEFS) - 1)
         frame["reward"] = torch.tensor([ENV_REWARD])
         return frame
-
-    def _set_seed(self, seed: int | None) -> None:
-        return None
 
 
 def _pair(i: int, reward: float | None = ENV_REWARD) -> tuple[TensorDict, TensorDict]:

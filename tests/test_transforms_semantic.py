@@ -8,12 +8,13 @@ import math
 import numpy as np
 import pytest
 import torch
+from conftest import StubEnv
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Composite, LazyTensorStorage, TensorDictReplayBuffer, Unbounded
-from torchrl.envs import EnvBase, TransformedEnv
+from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from rasls.scene.model import SEMANTIC_CLASSES
@@ -230,17 +231,14 @@ def test_batched_lattices_equal_and_different():
     assert mixed[NODE_CODES][1].tolist() == expected_codes()[::-1].tolist()
 
 
-class LatticeEnv(EnvBase):
+class LatticeEnv(StubEnv):
     """A fixed 4 x 4 lattice over a map whose semantic bits are redrawn at random each step."""
 
     def __init__(self) -> None:
-        super().__init__(batch_size=torch.Size([]))
-        self.observation_spec = Composite(
+        super().__init__(Composite(
             semantic=Bounded(0, 2 ** C - 1, shape=(MAP_CELLS, MAP_CELLS), dtype=torch.uint8),
             node_xy=Unbounded(shape=(16, 2), dtype=torch.float32),
-        )
-        self.action_spec = Bounded(0.0, 1.0, shape=(1,), dtype=torch.float32)
-        self.reward_spec = Unbounded(shape=(1,), dtype=torch.float32)
+        ))
         self._gen = torch.Generator().manual_seed(0)
 
     def _obs(self) -> dict[str, torch.Tensor]:
