@@ -15,6 +15,7 @@ from rasls.config import WorldConfig
 from rasls.env.render import render_episode
 from rasls.env.simulation import OfficeSimulation, map_grid_for
 from rasls.mapping.cells import FREE, OCCUPIED
+from rasls.mapping.grid import GridGeometry
 from rasls.navigation.navigator import (
     NavigationResult,
     NavigationStatus,
@@ -105,7 +106,7 @@ class RASLSEnv(EnvBase):
         self._make_specs(grids[0])
 
     # ------------------------------------------------------------------ specs
-    def _make_specs(self, grid) -> None:
+    def _make_specs(self, grid: GridGeometry) -> None:
         h, w = self.map_shape
         x0, y0 = grid.origin_x_m, grid.origin_y_m
         sx, sy = grid.size_m
@@ -146,7 +147,7 @@ class RASLSEnv(EnvBase):
         return self.scenes[self._scene_index]
 
     @property
-    def grid(self):
+    def grid(self) -> GridGeometry:
         """The belief map's grid for the current scene."""
         return map_grid_for(self.scene, self.world_config)
 
