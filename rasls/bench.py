@@ -17,6 +17,10 @@ and camera at their configured rates during motion, all in one process on one th
   candidates, k = 20, utility included) on the belief after the random steps, and
   ``graph_update_ms_by_candidates`` for 900, 1600 and 3600 candidates and
   ``graph_update_ms_by_map_side_cells`` for 200, 320 and 480 cell maps (900 candidates);
+- ``graph_update_ms_office_episode``: the per-step graph update along a nearest-frontier episode
+  on a map fitted to the office, so that all 900 candidates lie inside it: mean and maximum over
+  the steps, incremental (the default) and rebuilt from scratch at every step, on the same
+  recorded beliefs;
 - ``diffmap_reward_ms``: the differential-map filter (``filter_new_area``) on the beliefs before and
   after one decision step, cropped to 300 x 300 cells.
 """
@@ -33,6 +37,7 @@ import numpy as np
 import torch
 from torchrl.envs.utils import step_mdp
 
+from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.baselines.random_waypoint import RandomWaypointPlanner
 from rasls.cli import UsageError, parse_key_values
 from rasls.config import WorldConfig
@@ -40,6 +45,7 @@ from rasls.env.chain import ChainConfig, transformed_env
 from rasls.env.gym import resolve_scenes
 from rasls.env.simulation import OfficeSimulation
 from rasls.env.waypoint_env import RASLSEnv
+from rasls.scene import Scene
 from rasls.transforms import GraphAugmentation, filter_new_area
 
 DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": ""}
@@ -144,6 +150,38 @@ def graph_figures(env: RASLSEnv, repeats: int) -> dict[str, object]:
             "graph_update_ms_by_map_side_cells": by_map}
 
 
+def graph_episode_figures(scene: Scene, config: WorldConfig, seed: int) -> dict[str, object]:
+    """Per-step graph updates along a nearest-frontier episode on a map fitted to ``scene``."""
+    (x0, y0), (x1, y1) = scene.bounds
+    fitted = dataclasses.replace(config, mapping=dataclasses.replace(
+        config.mapping, map_size_m=(x1 - x0, y1 - y0)))
+    env = RASLSEnv(scene, fitted)
+    env.set_seed(seed)
+    planner = NearestFrontierPlanner(env.grid, navigation=fitted.navigation)
+    td = env.reset()
+    observations = []
+    for _ in range(fitted.episode.max_decision_steps):
+        observations.append((td["belief"].numpy().copy(), td["pose"].numpy().copy(),
+                             td["path_xy"].numpy().copy()))
+        td = env.step(planner(td))
+        if bool(td["next", "done"]):
+            break
+        td = step_mdp(td)
+    figures: dict[str, object] = {"steps": len(observations),
+                                  "map_cells": list(env.map_shape)}
+    for name, incremental in (("incremental", True), ("full", False)):
+        graph = GraphAugmentation(env.grid, incremental=incremental)
+        times = []
+        for belief, pose, path in observations:
+            start = time.perf_counter()
+            graph.graph_observation(belief, pose, path)
+            times.append(1e3 * (time.perf_counter() - start))
+        figures[f"{name}_mean"] = float(np.mean(times[1:] or times))  # after the first rebuild
+        figures[f"{name}_max"] = float(np.max(times[1:] or times))
+    env.close()
+    return {"graph_update_ms_office_episode": figures}
+
+
 DIFFMAP_CELLS = 300
 """Side of the belief crop the differential-map figure is measured on."""
 
@@ -199,6 +237,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     figures.update(decision_figures(env, args["steps"], args["seed"]))
     figures.update(environment_figures(env, args["steps"], args["seed"]))
     figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
+    figures.update(graph_episode_figures(scene, config, args["seed"]))
     figures.update(reward_figures(env, args["seed"], args["repeats"]))
     env.reset()
     assert env.sim is not None

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
 import torch
 from conftest import box_room
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from tensordict import TensorDict
 from torchrl.envs import ActionMask, Compose, TransformedEnv
 from torchrl.envs.utils import check_env_specs
@@ -18,7 +22,7 @@ from rasls.mapping import FREE, OCCUPIED, UNKNOWN
 from rasls.mapping.frontiers import frontier_mask
 from rasls.mapping.grid import GridGeometry
 from rasls.transforms import keys as K
-from rasls.transforms.graph import GraphAugmentation, lattice_positions
+from rasls.transforms.graph import GraphAugmentation, distance_to_polyline, lattice_positions
 
 RES = 0.05
 REACH_M = 0.22 + 0.05  # robot radius + inflation margin
@@ -369,3 +373,25 @@ def test_a_clone_shares_no_state_with_the_original():
     copy.reset_state()
     again = original.graph_observation(belief, np.array([3.5, 3.5, 0.0]))[K.NODE_VISITED]
     np.testing.assert_array_equal(again.numpy(), visited.numpy())
+
+
+coords = st.floats(-5.0, 5.0, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(points=arrays(np.float64, st.tuples(st.integers(1, 6), st.just(2)), elements=coords),
+       path=arrays(np.float64, st.tuples(st.integers(1, 5), st.just(2)), elements=coords))
+def test_distance_to_polyline_matches_dense_sampling(points, path):
+    """The vectorised distance equals the distance to a dense sampling of the polyline (to the
+    sampling step) and never exceeds the distance to any vertex."""
+    d = distance_to_polyline(points, path)
+    samples = np.concatenate([a + np.linspace(0.0, 1.0, 401)[:, None] * (b - a)
+                              for a, b in itertools.pairwise(path)]
+                             or [path])
+    dense = np.linalg.norm(points[:, None] - samples[None], axis=2).min(axis=1)
+    step = max([np.linalg.norm(b - a) / 400 for a, b in itertools.pairwise(path)]
+               or [0.0])
+    assert np.all(d <= dense + 1e-9)
+    assert np.all(dense <= d + step / 2 + 1e-9)
+    vertex = np.linalg.norm(points[:, None] - path[None], axis=2).min(axis=1)
+    assert np.all(d <= vertex + 1e-9)

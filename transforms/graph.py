@@ -25,7 +25,6 @@ that those changes can affect, are recomputed; the result equals a full rebuild 
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 
@@ -206,14 +205,23 @@ def _sorted_offsets(lattice_shape: tuple[int, int], spacing_xy: tuple[float, flo
     return np.ascontiguousarray(offsets[1:])  # offsets[0] is (0, 0)
 
 
-def _distance_to_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Float64 ``[N]``: distance of each point ``[N, 2]`` to the closed segment ``a``-``b``."""
-    ab = b - a
-    denom = float(ab @ ab)
-    if denom <= 0.0:
-        return np.linalg.norm(points - a, axis=1)
-    t = np.clip((points - a) @ ab / denom, 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+def distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Float64 ``[N]``: distance of each point ``[N, 2]`` to the polyline ``path`` ``[P, 2]``
+    (``P >= 1``; one point is a degenerate segment), over all its segments at once.
+
+    Example:
+        >>> path = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
+        >>> distance_to_polyline(np.array([[1.0, 1.0], [3.0, 1.0], [-1.0, 0.0]]), path).tolist()
+        [1.0, 1.0, 1.0]
+    """
+    if len(path) == 1:
+        path = np.concatenate([path, path])
+    a, ab = path[:-1], np.diff(path, axis=0)                       # [S, 2]
+    denom = (ab * ab).sum(axis=1)
+    rel = points[:, None, :] - a[None]                             # [N, S, 2]
+    t = np.clip((rel * ab).sum(axis=2) / np.where(denom > 0.0, denom, 1.0), 0.0, 1.0)
+    gap = rel - t[..., None] * ab
+    return np.sqrt((gap * gap).sum(axis=2).min(axis=1))
 
 
 # --------------------------------------------------------------------------- transform
@@ -431,10 +439,14 @@ class GraphAugmentation(Transform):
         if path_xy is None or len(path_xy) == 0:
             start = xy if self._prev_xy is None else self._prev_xy
             path_xy = np.stack([start, xy])
-        elif len(path_xy) == 1:
-            path_xy = np.concatenate([path_xy, path_xy])
-        for a, b in itertools.pairwise(path_xy):
-            self._visited |= _distance_to_segment(self._node_xy, a, b) <= self.visited_radius_m
+        # Only unvisited candidates inside the path's bounding box enlarged by the radius.
+        lo = path_xy.min(axis=0) - self.visited_radius_m
+        hi = path_xy.max(axis=0) + self.visited_radius_m
+        near = np.flatnonzero(~self._visited & np.all((self._node_xy >= lo)
+                                                       & (self._node_xy <= hi), axis=1))
+        if near.size:
+            d = distance_to_polyline(self._node_xy[near], path_xy)
+            self._visited[near[d <= self.visited_radius_m]] = True
         self._prev_xy = xy.copy()
 
     def _influence_cells(self) -> int:
