@@ -82,6 +82,18 @@ def _knn_kernel(active: np.ndarray, offsets: np.ndarray, k: int, nodes: np.ndarr
                 break
 
 
+@numba.njit(cache=True, nogil=True)
+def _batch_knn_kernel(active: np.ndarray, offsets: np.ndarray, k: int,
+                      neighbors: np.ndarray) -> None:
+    """:func:`_knn_kernel` for every node of every lattice ``active[b]`` (``[B, rows, cols]``),
+    into ``neighbors`` ``[B, N, k]``."""
+    n = active.shape[1] * active.shape[2]
+    nodes = np.arange(n)
+    real = np.zeros((n, k), dtype=np.bool_)
+    for b in range(active.shape[0]):
+        _knn_kernel(active[b], offsets, k, nodes, neighbors[b], real)
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
 def _line_clear(blocked: np.ndarray, gx0: float, gy0: float, gx1: float, gy1: float) -> bool:
     """Whether the segment (cell units) crosses no ``True`` cell of ``blocked``.
@@ -659,6 +671,20 @@ class GraphAugmentation(Transform):
             K.NODE_FEATURES: torch.from_numpy(features),
         }
         return self._last
+
+    def neighbors_for(self, node_mask: np.ndarray) -> np.ndarray:
+        """Int64 ``[..., N, k]``: the ``neighbors`` entry this transform gives for the active
+        nodes ``node_mask`` (bool ``[..., N]``); the k-nearest lists depend on the active set
+        and the lattice alone, so stored observations need not keep them."""
+        mask = np.asarray(node_mask, dtype=bool)
+        if mask.shape[-1:] != (self.num_nodes,):
+            raise ValueError(f"GraphAugmentation.neighbors_for: node_mask must be [..., "
+                             f"{self.num_nodes}], got {mask.shape}")
+        batch = mask.shape[:-1]
+        active = np.ascontiguousarray(mask.reshape(-1, *self.lattice_shape))
+        out = np.empty((active.shape[0], self.num_nodes, self.k), dtype=np.int64)
+        _batch_knn_kernel(active, self._offsets, self.k, out)
+        return out.reshape(*batch, self.num_nodes, self.k)
 
     def reset_state(self) -> None:
         """Forget the visited set, the previous pose and the previous belief (a new episode).

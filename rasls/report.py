@@ -1,0 +1,165 @@
+"""``python -m rasls.report <sweep or run dir> [out=<dir>] [window=10]``: the paper's Fig. 7 and a
+table from training runs.
+
+Every folder below the given one that holds a ``history.json`` and a ``config.yaml`` of
+``rasls.train`` is a run; runs are grouped by ``experiment_name``. Writes into ``out`` (default:
+the given folder):
+
+- ``fig7_explored_area.png``: the explored-area rate (coverage at episode end) per training
+  episode, smoothed over ``window`` episodes, mean over seeds with a band of one standard
+  deviation, one line per experiment (the paper's Fig. 7);
+- ``report.md`` and ``report.json``: per experiment, the seeds, episodes, final training coverage
+  and success (last ``window`` episodes; mean and std over seeds) and the last greedy evaluation.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import yaml
+
+from rasls.cli import UsageError, parse_key_values
+
+DEFAULTS = {"out": "", "window": 10}
+
+
+def find_runs(root: Path) -> list[dict[str, Any]]:
+    """The runs under ``root`` (itself included): experiment, seed and logs of each."""
+    runs = []
+    for history_file in sorted(Path(root).rglob("history.json")):
+        config_file = history_file.parent / "config.yaml"
+        if not config_file.is_file():
+            continue
+        config = yaml.safe_load(config_file.read_text())
+        logs = json.loads(history_file.read_text())
+        runs.append({"dir": str(history_file.parent),
+                     "experiment": config.get("experiment_name", "?"),
+                     "seed": config.get("seed", 0),
+                     "episodes": logs.get("episodes", []),
+                     "evaluations": logs.get("evaluations", [])})
+    return runs
+
+
+def smoothed(values: Sequence[float], window: int) -> np.ndarray:
+    """Trailing moving average (shorter at the start)."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        return v
+    csum = np.cumsum(np.insert(v, 0, 0.0))
+    idx = np.arange(1, v.size + 1)
+    lo = np.maximum(idx - window, 0)
+    return (csum[idx] - csum[lo]) / (idx - lo)
+
+
+def experiment_curves(runs: list[dict[str, Any]], window: int) -> dict[str, np.ndarray]:
+    """Per experiment: ``[seeds, episodes]`` smoothed coverage over the episodes all its seeds
+    reached."""
+    curves: dict[str, list[np.ndarray]] = {}
+    for run in runs:
+        coverage = [e["coverage"] for e in run["episodes"]]
+        if coverage:
+            curves.setdefault(run["experiment"], []).append(smoothed(coverage, window))
+    out = {}
+    for name, per_seed in curves.items():
+        length = min(len(c) for c in per_seed)
+        out[name] = np.stack([c[:length] for c in per_seed])
+    return out
+
+
+def summary_table(runs: list[dict[str, Any]], window: int) -> dict[str, dict[str, Any]]:
+    table: dict[str, dict[str, Any]] = {}
+    for name in sorted({r["experiment"] for r in runs}):
+        group = [r for r in runs if r["experiment"] == name]
+        final_cov = [np.mean([e["coverage"] for e in r["episodes"][-window:]])
+                     for r in group if r["episodes"]]
+        final_succ = [np.mean([e["success"] for e in r["episodes"][-window:]])
+                      for r in group if r["episodes"]]
+        evals = [r["evaluations"][-1]["eval_coverage"] for r in group if r["evaluations"]]
+        row: dict[str, Any] = {"seeds": sorted(r["seed"] for r in group),
+                               "episodes": [len(r["episodes"]) for r in group]}
+        for key, values in (("train_coverage", final_cov), ("train_success", final_succ),
+                            ("eval_coverage", evals)):
+            if values:
+                row[key] = {"mean": float(np.mean(values)), "std": float(np.std(values))}
+        table[name] = row
+    return table
+
+
+def table_markdown(table: dict[str, dict[str, Any]], window: int) -> str:
+    def cell(row: dict[str, Any], key: str) -> str:
+        v = row.get(key)
+        return f"{v['mean']:.3f} ± {v['std']:.3f}" if v else "–"
+
+    lines = [f"| experiment | seeds | episodes | train coverage (last {window}) | "
+             f"train success (last {window}) | last greedy eval coverage |",
+             "|---|---|---|---:|---:|---:|"]
+    for name, row in table.items():
+        lines.append(f"| {name} | {row['seeds']} | {row['episodes']} | "
+                     f"{cell(row, 'train_coverage')} | {cell(row, 'train_success')} | "
+                     f"{cell(row, 'eval_coverage')} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_fig7(curves: dict[str, np.ndarray], out_png: Path, window: int) -> Path:
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for name, values in sorted(curves.items()):
+        x = np.arange(1, values.shape[1] + 1)
+        mean, std = values.mean(axis=0), values.std(axis=0)
+        ax.plot(x, mean, label=f"{name} ({values.shape[0]} seeds)")
+        ax.fill_between(x, mean - std, mean + std, alpha=0.2)
+    ax.set(xlabel="training episode", ylabel=f"explored-area rate (mean of {window})",
+           ylim=(0, 1.02))
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+    return out_png
+
+
+def report(root: Path, out: Path, window: int) -> dict[str, Any]:
+    runs = find_runs(root)
+    if not runs:
+        raise UsageError(f"{root}: no training runs (folders with history.json and "
+                         f"config.yaml) below it")
+    out.mkdir(parents=True, exist_ok=True)
+    table = summary_table(runs, window)
+    plot_fig7(experiment_curves(runs, window), out / "fig7_explored_area.png", window)
+    (out / "report.md").write_text(table_markdown(table, window))
+    (out / "report.json").write_text(json.dumps(table, indent=2) + "\n")
+    return table
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args_in = list(sys.argv[1:] if argv is None else argv)
+    positional = [a for a in args_in if "=" not in a]
+    try:
+        if len(positional) != 1:
+            raise UsageError("usage: python -m rasls.report <sweep or run dir> [out=<dir>] "
+                             "[window=10]")
+        args = parse_key_values([a for a in args_in if "=" in a], DEFAULTS)
+        if args["window"] < 1:
+            raise UsageError(f"window={args['window']}: must be at least 1")
+        root = Path(positional[0])
+        if not root.is_dir():
+            raise UsageError(f"{root}: no such folder")
+        out = Path(args["out"]) if args["out"] else root
+        table = report(root, out, args["window"])
+    except UsageError as err:
+        print(f"rasls.report: {err}", file=sys.stderr)
+        return 2
+    print(table_markdown(table, args["window"]), end="")
+    print(f"wrote {out / 'fig7_explored_area.png'}, {out / 'report.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
