@@ -1,0 +1,46 @@
+"""Policy and critic networks: an ARiADNE-style attention encoder-decoder over the viewpoint graph.
+
+``make_actor`` gives the TorchRL pointer policy (``MaskedCategorical`` over the current node's
+``k`` neighbour slots), ``make_qvalue`` the per-slot critic, ``export_greedy_policy`` a
+``torch.export`` program of the argmax policy. See :mod:`rasls.models.attention` for the
+architecture and the observation contract.
+
+Example:
+    >>> from rasls.models import make_actor, make_qvalue, random_observation
+    >>> actor, critic = make_actor("cpu", 5, k=20), make_qvalue("cpu", 5, k=20)
+    >>> td = critic(actor(random_observation(num_nodes=100, batch_shape=(4,))))
+    >>> td["action"].shape, td["action_value"].shape
+    (torch.Size([4]), torch.Size([4, 20]))
+"""
+
+from rasls.models.attention import GraphBackbone, PointerActorNet, QValueNet
+from rasls.models.config import PRESETS, ModelConfig, model_config
+from rasls.models.observations import NETWORK_KEYS, OBSERVATION_KEYS, random_observation
+from rasls.models.policy import (
+    NEG_INF,
+    GreedyPolicy,
+    export_greedy_policy,
+    make_actor,
+    make_greedy_policy,
+    make_qvalue,
+)
+from rasls.models.timing import policy_forward_ms
+
+__all__ = [
+    "NEG_INF",
+    "NETWORK_KEYS",
+    "OBSERVATION_KEYS",
+    "PRESETS",
+    "GraphBackbone",
+    "GreedyPolicy",
+    "ModelConfig",
+    "PointerActorNet",
+    "QValueNet",
+    "export_greedy_policy",
+    "make_actor",
+    "make_greedy_policy",
+    "make_qvalue",
+    "model_config",
+    "policy_forward_ms",
+    "random_observation",
+]

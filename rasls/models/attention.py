@@ -1,0 +1,293 @@
+"""ARiADNE-style attention encoder-decoder over the viewpoint graph (plain ``nn.Module``\\ s).
+
+Every network here takes the observation tensors of ``rasls.transforms.GraphAugmentation``
+with any leading batch shape ``[*B]`` (``[]``, ``[B]``, ``[B, T]``, ...), flattened internally:
+
+- ``node_features`` ``float32 [*B, N, F]`` (zeros for inactive nodes);
+- ``node_mask`` ``bool [*B, N]`` active nodes;
+- ``neighbors`` ``int64 [*B, N, k]`` lattice indices of each node's ``k`` nearest nodes;
+- ``neighbor_mask`` ``bool [*B, N, k]`` valid slots (edges);
+- ``current_node`` ``int64 [*B, 1]`` the robot's node, in ``[0, N)``.
+
+*Encoder*: ``Linear(F, d)`` then ``num_layers`` pre-norm transformer layers in which each node
+(query) attends only to itself and its valid neighbour slots (keys and values gathered through
+``neighbors``): ``O(N k d)`` per layer, no dense ``N x N`` attention. A slot is a key only when
+``neighbor_mask`` holds it *and* its node is active; the node itself is always a key, so no
+attention row is empty. A masked-out slot's index is replaced by the node's own, so an active
+node never gathers an inactive node or the content of a masked-out slot: neither reaches an
+active node's result. Inactive nodes' embeddings are zeroed on input and on output.
+
+The current node counts as active even when ``node_mask`` says otherwise (the environment's
+fallback when no node is active), so the decoder's query is never a masked-out node.
+
+*Decoder*: the current node's embedding attends (multi-head, pre-norm, with feed-forward) to all
+active nodes, giving a context ``c``; the state vector is ``[c, h_current]`` (``2 d``).
+
+*Heads* over the current node's ``k`` slots, whose keys are the encoded embeddings of
+``neighbors[current_node]``: :class:`PointerActorNet` scores them with a single-head pointer
+(``logit_clip * tanh(q . k / sqrt(d))``) into ``logits [*B, k]``; :class:`QValueNet` (separate
+weights, same encoder/decoder) maps ``[state, slot key]`` through an MLP to one Q per slot,
+``action_value [*B, k]``. Neither applies ``action_mask``: the actor's distribution does.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import Tensor, nn
+from torch.nn import functional as F
+
+from rasls.models.config import ModelConfig
+
+__all__ = [
+    "DecoderLayer",
+    "GraphBackbone",
+    "NeighbourhoodAttentionLayer",
+    "PointerActorNet",
+    "QValueNet",
+]
+
+
+def _feed_forward(embed_dim: int, multiplier: int) -> nn.Sequential:
+    hidden = embed_dim * multiplier
+    return nn.Sequential(nn.Linear(embed_dim, hidden), nn.ReLU(), nn.Linear(hidden, embed_dim))
+
+
+class NeighbourhoodAttentionLayer(nn.Module):
+    """One pre-norm encoder layer: each node attends to the ``S`` nodes of its slot list.
+
+    ``forward(x, slots, head_slots, slot_bias)`` with ``M = B * N`` rows:
+
+    - ``x`` ``float [B, N, d]``;
+    - ``slots`` ``int64 [M, S]``: rows of ``x.reshape(M, d)`` (batch offsets included);
+    - ``head_slots`` ``int64 [M * h, S]``: row ``j * h + i`` is ``slots[j] * h + i``, the rows of
+      head ``i``'s values in ``values.reshape(M * h, d / h)``;
+    - ``slot_bias`` ``float [M, 1, S]``: ``0`` on valid slots, ``-inf`` on masked ones (at least
+      one valid slot per row).
+
+    Returns ``float [B, N, d]``. Rows of inactive nodes are computed but never read by an active
+    node: their slots are masked (and point at the node itself), so they are never gathered.
+
+    Standard multi-head attention (``query``, ``key``, ``value``, ``out`` projections), computed
+    so that nothing of size ``M x S x d`` is written more than once: the key projection is folded
+    into the query (``q_h . W_h y = (W_h^T q_h) . y``; the key bias shifts every score of a row
+    equally and cancels in the softmax), the scores are one batched product with the gathered
+    normalised inputs, and the weighted sum of values is a fused ``embedding_bag``.
+    """
+
+    def __init__(self, embed_dim: int, num_heads: int, ff_multiplier: int) -> None:
+        super().__init__()
+        self.num_heads = num_heads
+        self.head_dim = embed_dim // num_heads
+        self.norm_attn = nn.LayerNorm(embed_dim)
+        self.query = nn.Linear(embed_dim, embed_dim)
+        self.key = nn.Linear(embed_dim, embed_dim, bias=False)
+        self.value = nn.Linear(embed_dim, embed_dim)
+        self.out = nn.Linear(embed_dim, embed_dim)
+        self.norm_ff = nn.LayerNorm(embed_dim)
+        self.ff = _feed_forward(embed_dim, ff_multiplier)
+
+    def forward(self, x: Tensor, slots: Tensor, head_slots: Tensor, slot_bias: Tensor) -> Tensor:
+        b, n, d = x.shape
+        m, s = slots.shape
+        h, hd = self.num_heads, self.head_dim
+        y = self.norm_attn(x).reshape(m, d)
+        q = self.query(y).view(m, h, hd).transpose(0, 1)  # [h, M, hd]
+        qk = torch.bmm(q, self.key.weight.view(h, hd, d)) * (1.0 / math.sqrt(hd))  # [h, M, d]
+        gathered = y.index_select(0, slots.reshape(-1)).view(m, s, d)
+        scores = torch.baddbmm(slot_bias, qk.transpose(0, 1), gathered.transpose(1, 2))
+        weights = torch.softmax(scores, dim=-1)  # [M, h, S]; masked slots exactly 0
+        values = self.value(y).view(m * h, hd)
+        attended = F.embedding_bag(head_slots, values, mode="sum",
+                                   per_sample_weights=weights.reshape(m * h, s))
+        x = x + self.out(attended.view(b, n, d))
+        return x + self.ff(self.norm_ff(x))
+
+
+class DecoderLayer(nn.Module):
+    """Pre-norm multi-head attention of one query per sample over all active nodes.
+
+    ``forward(query, nodes, active)``: ``query`` ``float [B, d]``; ``nodes`` ``float [B, N, d]``;
+    ``active`` ``bool [B, N]`` (at least one ``True`` per row). Returns ``float [B, d]``.
+    """
+
+    def __init__(self, embed_dim: int, num_heads: int, ff_multiplier: int) -> None:
+        super().__init__()
+        self.num_heads = num_heads
+        self.head_dim = embed_dim // num_heads
+        self.norm_query = nn.LayerNorm(embed_dim)
+        self.norm_nodes = nn.LayerNorm(embed_dim)
+        self.query = nn.Linear(embed_dim, embed_dim)
+        self.key_value = nn.Linear(embed_dim, 2 * embed_dim)
+        self.out = nn.Linear(embed_dim, embed_dim)
+        self.norm_ff = nn.LayerNorm(embed_dim)
+        self.ff = _feed_forward(embed_dim, ff_multiplier)
+
+    def forward(self, query: Tensor, nodes: Tensor, active: Tensor) -> Tensor:
+        b, n, d = nodes.shape
+        h, hd = self.num_heads, self.head_dim
+        q = self.query(self.norm_query(query)).view(b, 1, h, hd)
+        k, v = self.key_value(self.norm_nodes(nodes)).view(b, n, 2, h, hd).unbind(2)
+        scores = (q * k).sum(-1) * (1.0 / math.sqrt(hd))  # [B, N, h]
+        scores = scores.masked_fill(~active.unsqueeze(-1), float("-inf"))
+        weights = torch.softmax(scores, dim=1).unsqueeze(-1)
+        attended = (weights * v).sum(1).reshape(b, d)
+        query = query + self.out(attended)
+        return query + self.ff(self.norm_ff(query))
+
+
+class GraphBackbone(nn.Module):
+    """Embedding, neighbourhood-attention encoder and current-node decoder.
+
+    ``forward(node_features, node_mask, neighbors, neighbor_mask, current_node)`` takes
+    flattened inputs (``[B, N, F]``, ``[B, N]``, ``[B, N, k]``, ``[B, N, k]``, ``[B]``) and
+    returns ``(state, slot_keys)``: ``float [B, 2 d]`` (decoder context and current node
+    embedding) and ``float [B, k, d]`` (encoded embeddings of ``neighbors[current_node]``).
+    """
+
+    def __init__(self, config: ModelConfig, num_features: int) -> None:
+        super().__init__()
+        if isinstance(num_features, bool) or not isinstance(num_features, int) \
+                or num_features < 1:
+            raise ValueError(f"num_features must be a positive int, got {num_features!r}")
+        d = config.embed_dim
+        self.num_features = num_features
+        self.num_heads = config.num_heads
+        self.embed = nn.Linear(num_features, d)
+        self.layers = nn.ModuleList(
+            NeighbourhoodAttentionLayer(d, config.num_heads, config.ff_multiplier)
+            for _ in range(config.num_layers))
+        self.norm_out = nn.LayerNorm(d)
+        self.decoder = DecoderLayer(d, config.num_heads, config.ff_multiplier)
+
+    def forward(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
+                neighbor_mask: Tensor, current_node: Tensor) -> tuple[Tensor, Tensor]:
+        b, n, _ = node_features.shape
+        k = neighbors.shape[-1]
+        device = node_features.device
+        batch = torch.arange(b, device=device)
+        nodes = torch.arange(n, device=device)
+        is_current = nodes.unsqueeze(0) == current_node.unsqueeze(-1)  # [B, N]
+        active = node_mask | is_current
+
+        # Slot lists: the node itself, then its k slots; invalid slots point at the node.
+        self_index = nodes.view(1, n, 1).expand(b, n, 1)
+        valid = neighbor_mask & active.unsqueeze(-1)
+        safe = torch.where(valid, neighbors, self_index)
+        valid = valid & active.gather(1, safe.reshape(b, n * k)).view(b, n, k)
+        m, s = b * n, k + 1
+        slots = (torch.cat([self_index, safe], dim=-1) + (batch * n).view(b, 1, 1)).view(m, s)
+        h = self.num_heads
+        heads = torch.arange(h, device=device).view(1, h, 1)
+        head_slots = (slots.unsqueeze(1) * h + heads).view(m * h, s)
+        slot_bias = torch.cat([torch.zeros_like(valid[..., :1], dtype=node_features.dtype),
+                               torch.where(valid, 0.0, float("-inf")).to(node_features.dtype)],
+                              dim=-1).view(m, 1, s)
+
+        x = self.embed(node_features)
+        x = torch.where(active.unsqueeze(-1), x, 0.0)
+        for layer in self.layers:
+            x = layer(x, slots, head_slots, slot_bias)
+        x = torch.where(active.unsqueeze(-1), self.norm_out(x), 0.0)
+
+        current_embedding = x[batch, current_node]  # [B, d]
+        context = self.decoder(current_embedding, x, active)
+        state = torch.cat([context, current_embedding], dim=-1)
+        slots = neighbors[batch, current_node]  # [B, k]
+        slots = torch.where((slots >= 0) & (slots < n), slots, current_node.unsqueeze(-1))
+        slot_keys = x[batch.unsqueeze(-1), slots]  # [B, k, d]
+        return state, slot_keys
+
+
+def _flatten(node_features: Tensor, node_mask: Tensor, neighbors: Tensor, neighbor_mask: Tensor,
+             current_node: Tensor) -> tuple[torch.Size, tuple[Tensor, ...]]:
+    if node_features.dim() < 2:
+        raise ValueError(f"node_features must be [*B, N, F], got shape "
+                         f"{tuple(node_features.shape)}")
+    batch_shape = node_features.shape[:-2]
+    n, f = node_features.shape[-2:]
+    k = neighbors.shape[-1]
+    expected = {
+        "node_mask": (node_mask, (*batch_shape, n)),
+        "neighbors": (neighbors, (*batch_shape, n, k)),
+        "neighbor_mask": (neighbor_mask, (*batch_shape, n, k)),
+        "current_node": (current_node, (*batch_shape, 1)),
+    }
+    for name, (tensor, shape) in expected.items():
+        if tuple(tensor.shape) != shape:
+            raise ValueError(f"{name} must have shape {shape} (from node_features "
+                             f"{tuple(node_features.shape)}), got {tuple(tensor.shape)}")
+    return batch_shape, (
+        node_features.reshape(-1, n, f),
+        node_mask.reshape(-1, n).to(torch.bool),
+        neighbors.reshape(-1, n, k).to(torch.int64),
+        neighbor_mask.reshape(-1, n, k).to(torch.bool),
+        current_node.reshape(-1).to(torch.int64),
+    )
+
+
+class PointerActorNet(nn.Module):
+    """Actor network: unnormalised ``logits`` ``float32 [*B, k]`` over the current node's slots.
+
+    Example:
+        >>> from rasls.models.config import ModelConfig
+        >>> from rasls.models.observations import random_observation
+        >>> obs = random_observation(num_nodes=30, k=6, num_features=4, batch_shape=(2,))
+        >>> net = PointerActorNet(ModelConfig(embed_dim=16, num_layers=1, num_heads=2), 4)
+        >>> net(*(obs[key] for key in net.in_keys)).shape
+        torch.Size([2, 6])
+    """
+
+    in_keys: tuple[str, ...] = (
+        "node_features", "node_mask", "neighbors", "neighbor_mask", "current_node")
+
+    def __init__(self, config: ModelConfig, num_features: int) -> None:
+        super().__init__()
+        d = config.embed_dim
+        self.backbone = GraphBackbone(config, num_features)
+        self.query = nn.Linear(2 * d, d)
+        self.key = nn.Linear(d, d)
+        self.scale = 1.0 / math.sqrt(d)
+        self.logit_clip = float(config.logit_clip)
+
+    def forward(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
+                neighbor_mask: Tensor, current_node: Tensor) -> Tensor:
+        batch_shape, flat = _flatten(node_features, node_mask, neighbors, neighbor_mask,
+                                     current_node)
+        state, slot_keys = self.backbone(*flat)
+        q = self.query(state).unsqueeze(-1)  # [B, d, 1]
+        scores = torch.bmm(self.key(slot_keys), q).squeeze(-1) * self.scale  # [B, k]
+        if self.logit_clip > 0:
+            scores = self.logit_clip * torch.tanh(scores)
+        return scores.reshape(*batch_shape, scores.shape[-1])
+
+
+class QValueNet(nn.Module):
+    """Critic network: ``action_value`` ``float32 [*B, k]``, one Q per slot of the current node.
+
+    Example:
+        >>> from rasls.models.config import ModelConfig
+        >>> from rasls.models.observations import random_observation
+        >>> obs = random_observation(num_nodes=30, k=6, num_features=4)
+        >>> net = QValueNet(ModelConfig(embed_dim=16, num_layers=1, num_heads=2), 4)
+        >>> net(*(obs[key] for key in net.in_keys)).shape
+        torch.Size([6])
+    """
+
+    in_keys: tuple[str, ...] = PointerActorNet.in_keys
+
+    def __init__(self, config: ModelConfig, num_features: int) -> None:
+        super().__init__()
+        d = config.embed_dim
+        self.backbone = GraphBackbone(config, num_features)
+        self.head = nn.Sequential(nn.Linear(3 * d, d), nn.ReLU(), nn.Linear(d, 1))
+
+    def forward(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
+                neighbor_mask: Tensor, current_node: Tensor) -> Tensor:
+        batch_shape, flat = _flatten(node_features, node_mask, neighbors, neighbor_mask,
+                                     current_node)
+        state, slot_keys = self.backbone(*flat)
+        state = state.unsqueeze(1).expand(-1, slot_keys.shape[1], -1)
+        q = self.head(torch.cat([state, slot_keys], dim=-1)).squeeze(-1)  # [B, k]
+        return q.reshape(*batch_shape, q.shape[-1])
