@@ -1,6 +1,7 @@
 """``python -m rasls.bench``: speed figures of the office world, printed as one JSON object.
 
     python -m rasls.bench [steps=40] [repeats=200] [scene=val] [camera=WIDTHxHEIGHT]
+                          [training=true]
 
 Measured on the first scene of ``scene`` (the embedded validation set by default) with the lidar
 and camera at their configured rates during motion, all in one process on one thread:
@@ -21,6 +22,14 @@ and camera at their configured rates during motion, all in one process on one th
   on a map fitted to the office, so that all 900 candidates lie inside it: mean and maximum over
   the steps, incremental (the default) and rebuilt from scratch at every step, on the same
   recorded beliefs;
+- ``policy_forward_ms``: one actor forward at batch 1 (900 nodes, k = 20, five features) for the
+  ``cpu`` preset, and ``policy_forward_ms_by_preset`` for ``cpu`` and ``paper``;
+- ``sac_update_ms``: one masked discrete SAC update (sample, loss, backward, optimiser steps,
+  target update) at batch 128 from a replay buffer of real transitions, per preset;
+- ``collector_steps_per_s``: decision steps per second of a two-worker ``MultiSyncCollector``
+  with the ``cpu`` actor (after the workers started), against ``single_process_actor_steps_per_s``
+  (one environment, the same actor) and ``collector_speedup`` = their ratio;
+- ``replay_bytes_per_transition``: storage bytes of one compact stored transition;
 - ``diffmap_reward_ms``: the differential-map filter (``filter_new_area``) on the beliefs before and
   after one decision step, cropped to 300 x 300 cells.
 """
@@ -48,7 +57,11 @@ from rasls.env.waypoint_env import RASLSEnv
 from rasls.scene import Scene
 from rasls.transforms import GraphAugmentation, filter_new_area
 
-DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": ""}
+DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": "",
+            "training": True}
+SAC_BATCH = 128
+"""Batch size of the ``sac_update_ms`` figure."""
+PRESETS_MEASURED = ("cpu", "paper")
 
 
 def _ms_per_call(fn: Callable[[], object], repeats: int) -> float:
@@ -182,6 +195,94 @@ def graph_episode_figures(scene: Scene, config: WorldConfig, seed: int) -> dict[
     return {"graph_update_ms_office_episode": figures}
 
 
+def _actor_steps_per_s(env_fn: Callable[[], object], actor: torch.nn.Module, steps: int,
+                       seed: int) -> float:
+    env = env_fn()
+    env.set_seed(seed)
+    with torch.no_grad():
+        env.rollout(2, actor)  # warm up
+        start = time.perf_counter()
+        rollout = env.rollout(steps, actor, break_when_any_done=False)
+        wall = time.perf_counter() - start
+    env.close()
+    return rollout.shape[0] / wall
+
+
+def _collector_steps_per_s(env_fn: Callable[[], object], actor: torch.nn.Module, steps: int,
+                           seed: int) -> float:
+    from torchrl.collectors import MultiSyncCollector
+    from torchrl.weight_update import SharedMemWeightSyncScheme
+
+    per_batch = 2 * max(2, steps // 4)
+    collector = MultiSyncCollector(
+        [env_fn, env_fn], policy=actor, frames_per_batch=per_batch, total_frames=5 * per_batch,
+        num_threads=1, cat_results="stack",
+        weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)})
+    collector.set_seed(seed)
+    frames, start = 0, None
+    try:
+        for batch in collector:
+            if start is None:  # the first batch includes the workers' start-up
+                start = time.perf_counter()
+                continue
+            frames += batch.numel()
+    finally:
+        wall = time.perf_counter() - start if start is not None else float("nan")
+        collector.shutdown()
+    return frames / wall
+
+
+def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
+                     repeats: int) -> dict[str, object]:
+    """Policy forward, SAC update, collector throughput and replay size."""
+    import functools
+
+    import torch.multiprocessing as mp
+
+    import rasls
+    from rasls.losses import make_masked_sac_loss
+    from rasls.models import make_actor, make_qvalue, model_config, policy_forward_ms
+    from rasls.training.replay import bytes_per_transition, make_replay_buffer, transition_keys
+
+    env_fn = functools.partial(rasls.make_env, scene, **dataclasses.asdict(config))
+    env = env_fn()
+    env.set_seed(seed)
+    graph = next(t for t in env.transform if isinstance(t, GraphAugmentation))
+    num_features = env.observation_spec["node_features"].shape[-1]
+    data = env.rollout(16, break_when_any_done=False).select(*transition_keys())
+    env.close()
+    buffer = make_replay_buffer(graph, 4 * SAC_BATCH, SAC_BATCH)
+    while len(buffer) < 2 * SAC_BATCH:
+        buffer.extend(data.clone())
+    figures: dict[str, object] = {
+        "replay_bytes_per_transition": bytes_per_transition(buffer),
+        "policy_forward_ms_by_preset": {
+            p: policy_forward_ms(p, num_features=num_features, repeats=repeats)
+            for p in PRESETS_MEASURED},
+        "sac_update_ms": {}}
+    figures["policy_forward_ms"] = figures["policy_forward_ms_by_preset"]["cpu"]
+    for preset in PRESETS_MEASURED:
+        net = model_config(preset)
+        loss = make_masked_sac_loss(make_actor(net, num_features, graph.k),
+                                    make_qvalue(net, num_features, graph.k), graph.k, gamma=0.99)
+        optimiser = torch.optim.Adam(loss.parameters(), lr=1e-4)
+
+        def update(loss=loss, optimiser=optimiser) -> None:
+            out = loss(buffer.sample())
+            optimiser.zero_grad()
+            (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
+            optimiser.step()
+
+        figures["sac_update_ms"][preset] = _ms_per_call(update, 3)
+    mp.set_start_method("fork", force=True)
+    actor = make_actor(model_config("cpu"), num_features, graph.k)
+    single = _actor_steps_per_s(env_fn, actor, steps, seed)
+    collected = _collector_steps_per_s(env_fn, actor, steps, seed)
+    figures.update(single_process_actor_steps_per_s=single, collector_steps_per_s=collected,
+                   collector_speedup=collected / single)
+    return figures
+
+
 DIFFMAP_CELLS = 300
 """Side of the belief crop the differential-map figure is measured on."""
 
@@ -239,6 +340,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
     figures.update(graph_episode_figures(scene, config, args["seed"]))
     figures.update(reward_figures(env, args["seed"], args["repeats"]))
+    if args["training"]:
+        figures.update(training_figures(scene, config, args["steps"], args["seed"],
+                                        max(5, args["repeats"] // 10)))
     env.reset()
     assert env.sim is not None
     figures.update(sensor_figures(env.sim, args["repeats"]))

@@ -3,8 +3,8 @@ actor_lr: 3.0e-4
 value_lr: 3.0e-4
 alpha_lr: 3.0e-4
 grad_clip_norm: 10.0
-batch_size: 64
-updates_per_batch: 8
+batch_size: 16
+updates_per_batch: 2
 replay_capacity: 20000        # transitions (graph observations only, no raw maps; ~43 KB each)
 eval_every_batches: 8         # greedy evaluation on eval_scenes; 0 disables it
 eval_episodes: 2

@@ -36,7 +36,6 @@ import math
 
 import torch
 from torch import Tensor, nn
-from torch.nn import functional as F
 
 from rasls.models.config import ModelConfig
 
@@ -57,23 +56,23 @@ def _feed_forward(embed_dim: int, multiplier: int) -> nn.Sequential:
 class NeighbourhoodAttentionLayer(nn.Module):
     """One pre-norm encoder layer: each node attends to the ``S`` nodes of its slot list.
 
-    ``forward(x, slots, head_slots, slot_bias)`` with ``M = B * N`` rows:
+    ``forward(x, slots, slot_bias)`` with ``M = B * N`` rows:
 
     - ``x`` ``float [B, N, d]``;
     - ``slots`` ``int64 [M, S]``: rows of ``x.reshape(M, d)`` (batch offsets included);
-    - ``head_slots`` ``int64 [M * h, S]``: row ``j * h + i`` is ``slots[j] * h + i``, the rows of
-      head ``i``'s values in ``values.reshape(M * h, d / h)``;
-    - ``slot_bias`` ``float [M, 1, S]``: ``0`` on valid slots, ``-inf`` on masked ones (at least
-      one valid slot per row).
+    - ``slot_bias`` ``float [S, M, 1]``: ``0`` on valid slots, ``-inf`` on masked ones (at least
+      one valid slot per node), slot-major.
 
     Returns ``float [B, N, d]``. Rows of inactive nodes are computed but never read by an active
-    node: their slots are masked (and point at the node itself), so they are never gathered.
+    node when their slots are masked (they then point at the node itself).
 
-    Standard multi-head attention (``query``, ``key``, ``value``, ``out`` projections), computed
-    so that nothing of size ``M x S x d`` is written more than once: the key projection is folded
-    into the query (``q_h . W_h y = (W_h^T q_h) . y``; the key bias shifts every score of a row
-    equally and cancels in the softmax), the scores are one batched product with the gathered
-    normalised inputs, and the weighted sum of values is a fused ``embedding_bag``.
+    Standard multi-head attention (query, key, value and output projections), computed so that
+    only the normalised inputs are gathered (one ``M x S x d`` tensor): the key projection is
+    folded into the query (``q_h . W_h y = (W_h^T q_h) . y``; the key bias shifts every score of
+    a row equally and cancels in the softmax) and the value projection is applied after the
+    weighted sum (``sum_s w_s (W_h y_s + b_h) = W_h (sum_s w_s y_s) + b_h``, the weights summing
+    to 1). Only batched matrix products and index_select: ``vmap`` (TorchRL's ensembles of Q
+    networks) has batching rules for all of them.
     """
 
     def __init__(self, embed_dim: int, num_heads: int, ff_multiplier: int) -> None:
@@ -88,28 +87,36 @@ class NeighbourhoodAttentionLayer(nn.Module):
         self.norm_ff = nn.LayerNorm(embed_dim)
         self.ff = _feed_forward(embed_dim, ff_multiplier)
 
-    def forward(self, x: Tensor, slots: Tensor, head_slots: Tensor, slot_bias: Tensor) -> Tensor:
+    def forward(self, x: Tensor, slots: Tensor, slot_bias: Tensor) -> Tensor:
         b, n, d = x.shape
         m, s = slots.shape
         h, hd = self.num_heads, self.head_dim
         y = self.norm_attn(x).reshape(m, d)
         q = self.query(y).view(m, h, hd).transpose(0, 1)  # [h, M, hd]
-        qk = torch.bmm(q, self.key.weight.view(h, hd, d)) * (1.0 / math.sqrt(hd))  # [h, M, d]
+        qk = torch.bmm(q, self.key.weight.view(h, hd, d))  # [h, M, d]
         gathered = y.index_select(0, slots.reshape(-1)).view(m, s, d)
-        scores = torch.baddbmm(slot_bias, qk.transpose(0, 1), gathered.transpose(1, 2))
-        weights = torch.softmax(scores, dim=-1)  # [M, h, S]; masked slots exactly 0
-        values = self.value(y).view(m * h, hd)
-        attended = F.embedding_bag(head_slots, values, mode="sum",
-                                   per_sample_weights=weights.reshape(m * h, s))
-        x = x + self.out(attended.view(b, n, d))
+        scores = torch.bmm(gathered, qk.permute(1, 2, 0))  # [M, S, h]
+        scores = torch.add(slot_bias, scores.transpose(0, 1), alpha=1.0 / math.sqrt(hd))
+        weights = torch.softmax(scores, dim=0)  # [S, M, h]; masked slots exactly 0
+        mixed = torch.bmm(weights.permute(1, 2, 0), gathered)  # [M, h, d]
+        w_value = self.value.weight.view(h, hd, d).transpose(1, 2)  # [h, d, hd]
+        attended = torch.bmm(mixed.transpose(0, 1), w_value).transpose(0, 1)  # [M, h, hd]
+        attended = attended.reshape(b, n, d) + self.value.bias
+        x = x + self.out(attended)
         return x + self.ff(self.norm_ff(x))
 
 
 class DecoderLayer(nn.Module):
     """Pre-norm multi-head attention of one query per sample over all active nodes.
 
-    ``forward(query, nodes, active)``: ``query`` ``float [B, d]``; ``nodes`` ``float [B, N, d]``;
-    ``active`` ``bool [B, N]`` (at least one ``True`` per row). Returns ``float [B, d]``.
+    ``forward(query, nodes, node_bias)``: ``query`` ``float [B, d]``; ``nodes`` ``float [B, N,
+    d]``; ``node_bias`` ``float [B, N, 1]``, ``0`` for active nodes and ``-inf`` for the others
+    (at least one active per row). Returns ``float [B, d]``.
+
+    Standard multi-head attention with feed-forward, the key projection folded into the query
+    and the value projection applied after the weighted sum (as in
+    :class:`NeighbourhoodAttentionLayer`), so that the ``N`` nodes cost two ``[N, d] x [d, h]``
+    products instead of a ``[N, d] x [d, 2 d]`` key/value projection.
     """
 
     def __init__(self, embed_dim: int, num_heads: int, ff_multiplier: int) -> None:
@@ -119,21 +126,25 @@ class DecoderLayer(nn.Module):
         self.norm_query = nn.LayerNorm(embed_dim)
         self.norm_nodes = nn.LayerNorm(embed_dim)
         self.query = nn.Linear(embed_dim, embed_dim)
-        self.key_value = nn.Linear(embed_dim, 2 * embed_dim)
+        self.key = nn.Linear(embed_dim, embed_dim, bias=False)
+        self.value = nn.Linear(embed_dim, embed_dim)
         self.out = nn.Linear(embed_dim, embed_dim)
         self.norm_ff = nn.LayerNorm(embed_dim)
         self.ff = _feed_forward(embed_dim, ff_multiplier)
 
-    def forward(self, query: Tensor, nodes: Tensor, active: Tensor) -> Tensor:
-        b, n, d = nodes.shape
+    def forward(self, query: Tensor, nodes: Tensor, node_bias: Tensor) -> Tensor:
+        b, _, d = nodes.shape
         h, hd = self.num_heads, self.head_dim
-        q = self.query(self.norm_query(query)).view(b, 1, h, hd)
-        k, v = self.key_value(self.norm_nodes(nodes)).view(b, n, 2, h, hd).unbind(2)
-        scores = (q * k).sum(-1) * (1.0 / math.sqrt(hd))  # [B, N, h]
-        scores = scores.masked_fill(~active.unsqueeze(-1), float("-inf"))
-        weights = torch.softmax(scores, dim=1).unsqueeze(-1)
-        attended = (weights * v).sum(1).reshape(b, d)
-        query = query + self.out(attended)
+        y = self.norm_nodes(nodes)
+        q = self.query(self.norm_query(query)).view(b, h, hd).transpose(0, 1)  # [h, B, hd]
+        qk = torch.bmm(q, self.key.weight.view(h, hd, d)).transpose(0, 1)  # [B, h, d]
+        scores = torch.bmm(y, qk.transpose(1, 2))  # [B, N, h]
+        scores = torch.add(node_bias, scores, alpha=1.0 / math.sqrt(hd))
+        weights = torch.softmax(scores, dim=1)  # inactive nodes: exactly 0
+        mixed = torch.bmm(weights.transpose(1, 2), y)  # [B, h, d]
+        w_value = self.value.weight.view(h, hd, d).transpose(1, 2)  # [h, d, hd]
+        attended = torch.bmm(mixed.transpose(0, 1), w_value).transpose(0, 1)  # [B, h, hd]
+        query = query + self.out(attended.reshape(b, d) + self.value.bias)
         return query + self.ff(self.norm_ff(query))
 
 
@@ -178,21 +189,19 @@ class GraphBackbone(nn.Module):
         valid = valid & active.gather(1, safe.reshape(b, n * k)).view(b, n, k)
         m, s = b * n, k + 1
         slots = (torch.cat([self_index, safe], dim=-1) + (batch * n).view(b, 1, 1)).view(m, s)
-        h = self.num_heads
-        heads = torch.arange(h, device=device).view(1, h, 1)
-        head_slots = (slots.unsqueeze(1) * h + heads).view(m * h, s)
-        slot_bias = torch.cat([torch.zeros_like(valid[..., :1], dtype=node_features.dtype),
-                               torch.where(valid, 0.0, float("-inf")).to(node_features.dtype)],
-                              dim=-1).view(m, 1, s)
+        valid_slots = torch.cat([torch.ones_like(valid[..., :1]), valid], dim=-1).view(m, s)
+        slot_bias = torch.where(valid_slots.t(), 0.0, float("-inf")).to(
+            node_features.dtype).unsqueeze(-1)  # [S, M, 1], slot-major
 
         x = self.embed(node_features)
         x = torch.where(active.unsqueeze(-1), x, 0.0)
         for layer in self.layers:
-            x = layer(x, slots, head_slots, slot_bias)
+            x = layer(x, slots, slot_bias)
         x = torch.where(active.unsqueeze(-1), self.norm_out(x), 0.0)
 
         current_embedding = x[batch, current_node]  # [B, d]
-        context = self.decoder(current_embedding, x, active)
+        node_bias = torch.where(active, 0.0, float("-inf")).to(x.dtype).unsqueeze(-1)
+        context = self.decoder(current_embedding, x, node_bias)
         state = torch.cat([context, current_embedding], dim=-1)
         slots = neighbors[batch, current_node]  # [B, k]
         slots = torch.where((slots >= 0) & (slots < n), slots, current_node.unsqueeze(-1))

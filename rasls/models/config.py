@@ -63,8 +63,8 @@ class ModelConfig:
 PRESETS: dict[str, ModelConfig] = {
     # ARiADNE's sizes: 128-wide embeddings, 6 encoder layers, 8 heads.
     "paper": ModelConfig(embed_dim=128, num_layers=6, num_heads=8),
-    # Small enough for CPU rollouts (a few ms per step at 900 nodes on one thread).
-    "cpu": ModelConfig(embed_dim=64, num_layers=3, num_heads=4, ff_multiplier=2),
+    # Small enough for CPU rollouts: under 10 ms per actor step at 900 nodes on one thread.
+    "cpu": ModelConfig(embed_dim=48, num_layers=2, num_heads=2, ff_multiplier=2),
 }
 """Named model sizes; ``model_config`` resolves a name to one."""
 

@@ -40,6 +40,8 @@ def make_actor(config: ModelConfig | str, num_features: int, k: int) -> Probabil
     [*B, k]``), followed by a ``MaskedCategorical`` (``neg_inf=-1e9``) masked by
     ``"action_mask"`` (``bool [*B, k]``), writing ``"action"`` (``int64 [*B]``, a slot index).
     ``return_log_prob=False``; the spec is ``Categorical(k)``. ``config`` may be a preset name.
+    The action is sampled under ``set_exploration_type(ExplorationType.RANDOM)`` (as collectors
+    do) and is the masked argmax otherwise (TorchRL's default, ``DETERMINISTIC``).
 
     Example:
         >>> from rasls.models.observations import random_observation
@@ -148,6 +150,6 @@ def export_greedy_policy(actor: ProbabilisticActor,
             raise ValueError("dynamic_batch needs an example with a batch dimension")
         batch = torch.export.Dim("batch")
         dynamic_shapes = {key: {0: batch} for key in OBSERVATION_KEYS}
-    policy = make_greedy_policy(actor).eval()
+    policy = make_greedy_policy(actor)  # no dropout or batch norm: training mode is irrelevant
     with torch.no_grad():
         return torch.export.export(policy, args=(), kwargs=kwargs, dynamic_shapes=dynamic_shapes)

@@ -40,10 +40,10 @@ def policy_forward_ms(preset: str, num_nodes: int = 900, k: int = 20, num_featur
     try:
         with torch.no_grad():
             for _ in range(warmup):
-                actor(td.clone(False))
+                actor(td)
             start = time.perf_counter()
             for _ in range(repeats):
-                actor(td.clone(False))
+                actor(td)
             elapsed = time.perf_counter() - start
     finally:
         torch.set_num_threads(previous)

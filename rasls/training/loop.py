@@ -160,7 +160,8 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
         actor, qvalue, k, gamma=settings.loss.gamma,
         target_entropy=settings.loss.target_entropy,
         target_entropy_weight=settings.loss.target_entropy_weight,
-        alpha_init=settings.loss.alpha_init)
+        alpha_init=settings.loss.alpha_init,
+        deactivate_vmap=True)  # a loop over the twin Q nets: ~1.6x faster here than vmap
     target_updater = SoftUpdate(loss, tau=settings.loss.target_update_tau)
     optim = settings.optim
     optimisers = {
