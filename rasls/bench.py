@@ -273,7 +273,7 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
             (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
             optimiser.step()
 
-        figures["sac_update_ms"][preset] = _ms_per_call(update, 3)
+        figures["sac_update_ms"][preset] = _ms_per_call(update, 2)
     mp.set_start_method("fork", force=True)
     actor = make_actor(model_config("cpu"), num_features, graph.k)
     single = _actor_steps_per_s(env_fn, actor, steps, seed)

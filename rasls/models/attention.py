@@ -172,6 +172,13 @@ class GraphBackbone(nn.Module):
         self.norm_out = nn.LayerNorm(d)
         self.decoder = DecoderLayer(d, config.num_heads, config.ff_multiplier)
 
+    def _can_compact(self, node_features: Tensor) -> bool:
+        """Whether the encoder may run on the active rows alone (a data-dependent shape, which
+        ``torch.export`` and ``vmap`` over parameters cannot trace)."""
+        batched = torch._C._functorch.is_batchedtensor
+        return not (torch.compiler.is_exporting() or batched(node_features)
+                    or batched(self.embed.weight))
+
     def forward(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
                 neighbor_mask: Tensor, current_node: Tensor) -> tuple[Tensor, Tensor]:
         b, n, _ = node_features.shape
@@ -193,11 +200,26 @@ class GraphBackbone(nn.Module):
         slot_bias = torch.where(valid_slots.t(), 0.0, float("-inf")).to(
             node_features.dtype).unsqueeze(-1)  # [S, M, 1], slot-major
 
-        x = self.embed(node_features)
-        x = torch.where(active.unsqueeze(-1), x, 0.0)
-        for layer in self.layers:
-            x = layer(x, slots, slot_bias)
-        x = torch.where(active.unsqueeze(-1), self.norm_out(x), 0.0)
+        if self._can_compact(node_features):
+            # Only active rows: inactive nodes are never read by an active one, so the encoder
+            # runs on the active nodes of the whole batch as one list (same result, and much
+            # cheaper: a 10 m office on a 16 m map activates at most a third of the lattice).
+            rows = active.reshape(-1).nonzero().squeeze(-1)  # [A]
+            position = torch.full((m,), -1, dtype=torch.int64, device=device)
+            position[rows] = torch.arange(rows.numel(), device=device)
+            compact_slots = position[slots[rows]]  # valid slots point at active rows
+            compact_bias = slot_bias[:, rows]
+            x = self.embed(node_features.reshape(m, -1)[rows]).unsqueeze(0)
+            for layer in self.layers:
+                x = layer(x, compact_slots, compact_bias)
+            x = x.new_zeros(m, x.shape[-1]).index_copy(0, rows, self.norm_out(x[0]))
+            x = x.view(b, n, -1)
+        else:  # under torch.export or vmap: fixed shapes, inactive rows computed and zeroed
+            x = self.embed(node_features)
+            x = torch.where(active.unsqueeze(-1), x, 0.0)
+            for layer in self.layers:
+                x = layer(x, slots, slot_bias)
+            x = torch.where(active.unsqueeze(-1), self.norm_out(x), 0.0)
 
         current_embedding = x[batch, current_node]  # [B, d]
         node_bias = torch.where(active, 0.0, float("-inf")).to(x.dtype).unsqueeze(-1)
