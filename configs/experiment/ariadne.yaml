@@ -9,7 +9,7 @@ env:
     layout_alpha: 0.0
     frontier_reward_scale: 0.01
 collector:
-  total_frames: 20000
+  total_frames: 12000
 optim:
   eval_every_batches: 25
   checkpoint_every_batches: 25

@@ -5,7 +5,7 @@ env:
   chain:
     semantics: false
 collector:
-  total_frames: 20000
+  total_frames: 12000
 optim:
   eval_every_batches: 25
   checkpoint_every_batches: 25

@@ -2,7 +2,7 @@
 # The full method: semantic feature, layout-match, differential-map reward, penalties.
 experiment_name: rasls
 collector:
-  total_frames: 20000
+  total_frames: 12000
 optim:
   eval_every_batches: 25
   checkpoint_every_batches: 25

@@ -24,6 +24,7 @@ from rasls.models.policy import (
     make_greedy_policy,
     make_qvalue,
 )
+from rasls.models.saved import load_policy, save_policy
 from rasls.models.timing import policy_forward_ms
 
 __all__ = [
@@ -37,10 +38,12 @@ __all__ = [
     "PointerActorNet",
     "QValueNet",
     "export_greedy_policy",
+    "load_policy",
     "make_actor",
     "make_greedy_policy",
     "make_qvalue",
     "model_config",
     "policy_forward_ms",
     "random_observation",
+    "save_policy",
 ]

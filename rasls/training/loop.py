@@ -36,7 +36,7 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 
 import rasls
 from rasls.losses import make_masked_sac_loss
-from rasls.models import make_actor, make_qvalue, model_config
+from rasls.models import make_actor, make_qvalue, model_config, save_policy
 from rasls.training.checkpoint import (
     REPLAY,
     CheckpointError,
@@ -56,6 +56,8 @@ from rasls.training.replay import (
 )
 from rasls.transforms import GraphAugmentation
 
+POLICY_FILE = "policy.pt"
+"""The trained actor of a run (:func:`rasls.models.load_policy`)."""
 RECENT_EPISODES = 20
 """Episodes the progress bar's recent success and coverage average over."""
 
@@ -254,6 +256,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
     _checkpoint(run_dir, modules, counters, config_dict, replay,
                 (history, evaluations, episodes), settings)
     eval_env.close()
+    save_policy(run_dir / POLICY_FILE, actor, net, num_features, k, settings.env.chain)
     if len(replay):
         (run_dir / "replay_bytes_per_transition.txt").write_text(
             f"{bytes_per_transition(replay):.0f}\n")

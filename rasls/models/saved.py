@@ -1,0 +1,53 @@
+"""Trained policies as small files: the actor's weights and what rebuilds it.
+
+``policy.pt`` holds ``{"format", "model", "num_features", "k", "chain", "actor"}``: the
+:class:`~rasls.models.ModelConfig` fields, the observation sizes, the transform chain the policy
+was trained with (so evaluation builds the same observations) and the actor's ``state_dict``.
+Training writes one into every run folder (``rasls.train``); it is what users start from.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import torch
+from torchrl.modules import ProbabilisticActor
+
+from rasls.models.config import ModelConfig
+from rasls.models.policy import make_actor
+
+POLICY_FORMAT = "rasls-policy/1"
+
+
+def save_policy(path: Path, actor: ProbabilisticActor, config: ModelConfig, num_features: int,
+                k: int, chain: dict[str, Any] | None = None) -> Path:
+    """Write ``actor`` (built by :func:`make_actor` with ``config``) to ``path`` atomically."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save({"format": POLICY_FORMAT, "model": dataclasses.asdict(config),
+                "num_features": int(num_features), "k": int(k), "chain": dict(chain or {}),
+                "actor": actor.state_dict()}, tmp)
+    tmp.replace(path)
+    return path
+
+
+def load_policy(path: Path) -> tuple[ProbabilisticActor, dict[str, Any]]:
+    """The actor saved at ``path`` and the file's metadata (``model``, ``num_features``, ``k``,
+    ``chain``); a file that is not a saved policy raises ``ValueError`` naming it."""
+    path = Path(path)
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:  # torch raises many types for a damaged file
+        raise ValueError(f"{path}: not a readable policy file ({type(err).__name__}: {err})"
+                         ) from err
+    if not isinstance(saved, dict) or saved.get("format") != POLICY_FORMAT:
+        raise ValueError(f"{path}: not a {POLICY_FORMAT} file")
+    actor = make_actor(ModelConfig(**saved["model"]), saved["num_features"], saved["k"])
+    try:
+        actor.load_state_dict(saved["actor"])
+    except RuntimeError as err:
+        raise ValueError(f"{path}: the weights do not match the saved model ({err})") from err
+    meta = {key: saved[key] for key in ("model", "num_features", "k", "chain")}
+    return actor, meta
