@@ -1,0 +1,119 @@
+"""``python -m rasls.training.compare``: trained policies against a random-neighbour policy on
+the same scenes and seeds, in the standard environment each policy was trained with.
+
+    python -m rasls.training.compare "policies=[policies/rasls.pt,policies/ariadne.pt]" \\
+        scenes=val episodes=3 max_steps=32 seed=0 out=runs/compare
+
+Every method runs ``episodes`` episodes on each scene, episode ``e`` of a scene seeded
+``seed + e`` for all methods. The greedy action of a policy is its masked argmax; the random
+neighbour picks uniformly among the valid slots (``ActionMask``). Writes ``compare.json`` and
+``compare.md`` (mean and standard deviation of the final coverage, success rate and decision
+steps) and prints the table.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+import rasls
+from rasls.cli import UsageError, parse_key_values
+from rasls.env.gym import resolve_scenes
+from rasls.models import load_policy
+from rasls.scene import Scene
+
+DEFAULTS = {"policies": [], "scenes": "val", "episodes": 3, "max_steps": 32, "seed": 0,
+            "out": "", "random": True, "success_coverage": 0.95}
+RANDOM = "random_neighbour"
+
+
+def run_method(scene: Scene, actor: torch.nn.Module | None, chain: dict[str, Any],
+               episodes: int, max_steps: int, seed: int) -> list[dict[str, float]]:
+    """``episodes`` greedy episodes of ``actor`` (random valid slots when ``None``) on
+    ``scene``; one row per episode."""
+    env = rasls.make_env(scene, chain=chain, episode={"max_decision_steps": max_steps})
+    rows = []
+    try:
+        for episode in range(episodes):
+            env.set_seed(seed + episode)
+            torch.manual_seed(seed + episode)
+            with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+                rollout = env.rollout(max_steps, actor, break_when_any_done=True)
+            last = rollout[-1]["next"]
+            rows.append({"coverage": float(last["coverage"]), "steps": float(rollout.shape[0]),
+                         "time_s": float(last["episode_time_s"])})
+    finally:
+        env.close()
+    return rows
+
+
+def compare(policies: dict[str, Path], scenes: list[Scene], episodes: int, max_steps: int,
+            seed: int, include_random: bool, success_coverage: float) -> dict[str, dict]:
+    methods: dict[str, tuple[torch.nn.Module | None, dict[str, Any]]] = {}
+    for name, path in policies.items():
+        actor, meta = load_policy(path)
+        methods[name] = (actor.eval(), meta["chain"])
+    if include_random:
+        chains = [chain for _, chain in methods.values()] or [{}]
+        methods[RANDOM] = (None, chains[0])
+    results: dict[str, dict] = {}
+    for name, (actor, chain) in methods.items():
+        rows = [row for scene in scenes
+                for row in run_method(scene, actor, chain, episodes, max_steps, seed)]
+        coverage = np.array([r["coverage"] for r in rows])
+        steps = np.array([r["steps"] for r in rows])
+        results[name] = {"episodes": len(rows),
+                         "coverage": {"mean": float(coverage.mean()), "std": float(coverage.std())},
+                         "success_rate": float((coverage >= success_coverage).mean()),
+                         "steps": {"mean": float(steps.mean()), "std": float(steps.std())},
+                         "time_s_mean": float(np.mean([r["time_s"] for r in rows]))}
+    return results
+
+
+def table_markdown(results: dict[str, dict], max_steps: int) -> str:
+    lines = [f"| method | episodes | final coverage ({max_steps} steps) | success | steps | "
+             "time (s) |", "|---|---:|---:|---:|---:|---:|"]
+    for name, r in results.items():
+        lines.append(f"| {name} | {r['episodes']} | {r['coverage']['mean']:.3f} ± "
+                     f"{r['coverage']['std']:.3f} | {r['success_rate']:.0%} | "
+                     f"{r['steps']['mean']:.1f} | {r['time_s_mean']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = parse_key_values(list(sys.argv[1:] if argv is None else argv), DEFAULTS)
+        for key in ("episodes", "max_steps"):
+            if args[key] < 1:
+                raise UsageError(f"{key}={args[key]}: must be at least 1")
+        policies = {Path(p).stem: Path(p) for p in args["policies"]}
+        for path in policies.values():
+            if not path.is_file():
+                raise UsageError(f"policies: {path}: no such file")
+        if not policies and not args["random"]:
+            raise UsageError("nothing to compare: give policies=[...] or random=true")
+        scenes = resolve_scenes(args["scenes"])
+        results = compare(policies, scenes, args["episodes"], args["max_steps"], args["seed"],
+                          args["random"], args["success_coverage"])
+    except (UsageError, ValueError) as err:
+        print(f"rasls.training.compare: {err}", file=sys.stderr)
+        return 2
+    table = table_markdown(results, args["max_steps"])
+    if args["out"]:
+        out = Path(args["out"])
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "compare.json").write_text(json.dumps(results, indent=2) + "\n")
+        (out / "compare.md").write_text(table)
+    print(table, end="")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,52 @@
+"""Saved policies and the policy comparison against a random neighbour."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from rasls.models import load_policy, make_actor, model_config, random_observation, save_policy
+from rasls.training import compare
+
+
+def test_saved_policy_gives_the_same_greedy_actions(tmp_path):
+    actor = make_actor(model_config("cpu"), 5, 20)
+    path = save_policy(tmp_path / "p.pt", actor, model_config("cpu"), 5, 20, {"semantics": True})
+    loaded, meta = load_policy(path)
+    td = random_observation(200, 20, 5, batch_shape=(6,))
+    with torch.no_grad():
+        assert torch.equal(loaded(td.clone())["action"], actor(td.clone())["action"])
+    assert meta["chain"] == {"semantics": True} and meta["k"] == 20
+
+
+def test_a_damaged_policy_file_is_refused_by_name(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"\x00garbage")
+    with pytest.raises(ValueError, match=r"bad\.pt: not a readable policy file"):
+        load_policy(bad)
+    torch.save({"format": "something-else"}, bad)
+    with pytest.raises(ValueError, match="not a rasls-policy/1 file"):
+        load_policy(bad)
+
+
+def test_compare_runs_a_policy_and_the_random_neighbour_on_the_same_seeds(tmp_path):
+    actor = make_actor(model_config("cpu"), 4, 20)
+    path = save_policy(tmp_path / "tiny.pt", actor, model_config("cpu"), 4, 20,
+                       {"semantics": False})
+    out = tmp_path / "out"
+    code = compare.main([f"policies=[{path}]", "scenes=val", "episodes=1", "max_steps=2",
+                         f"out={out}"])
+    assert code == 0
+    results = json.loads((out / "compare.json").read_text())
+    assert set(results) == {"tiny", compare.RANDOM}
+    for row in results.values():
+        assert row["episodes"] == 4  # one per validation office
+        assert 0.0 < row["coverage"]["mean"] <= 1.0
+        assert row["steps"]["mean"] <= 2
+
+
+def test_compare_refuses_a_missing_policy_file(tmp_path, capsys):
+    assert compare.main([f"policies=[{tmp_path / 'none.pt'}]"]) == 2
+    assert "none.pt: no such file" in capsys.readouterr().err
