@@ -24,8 +24,8 @@ and camera at their configured rates during motion, all in one process on one th
   recorded beliefs;
 - ``policy_forward_ms``: one actor forward at batch 1 (900 nodes, k = 20, five features) for the
   ``cpu`` preset, and ``policy_forward_ms_by_preset`` for ``cpu`` and ``paper``;
-- ``sac_update_ms``: one masked discrete SAC update (sample, loss, backward, optimiser steps,
-  target update) at batch 128 from a replay buffer of real transitions, per preset;
+- ``sac_update_ms``: one masked discrete SAC update (sample, loss, backward, optimiser step)
+  from a replay buffer of real transitions, per preset and batch (``cpu@128``, ``paper@16``);
 - ``collector_steps_per_s``: decision steps per second of a two-worker ``MultiSyncCollector``
   with the ``cpu`` actor (after the workers started), against ``single_process_actor_steps_per_s``
   (one environment, the same actor) and ``collector_speedup`` = their ratio;
@@ -59,8 +59,9 @@ from rasls.transforms import GraphAugmentation, filter_new_area
 
 DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": "",
             "training": True}
-SAC_BATCH = 128
-"""Batch size of the ``sac_update_ms`` figure."""
+SAC_BATCH = {"cpu": 128, "paper": 16}
+"""Batch size of the ``sac_update_ms`` figure per preset: the ``paper`` network at batch 128
+needs more than the 24 GB of a 2-core CPU machine."""
 PRESETS_MEASURED = ("cpu", "paper")
 
 
@@ -251,8 +252,9 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
     num_features = env.observation_spec["node_features"].shape[-1]
     data = env.rollout(16, break_when_any_done=False).select(*transition_keys())
     env.close()
-    buffer = make_replay_buffer(graph, 4 * SAC_BATCH, SAC_BATCH)
-    while len(buffer) < 2 * SAC_BATCH:
+    largest = max(SAC_BATCH.values())
+    buffer = make_replay_buffer(graph, 4 * largest, largest)
+    while len(buffer) < 2 * largest:
         buffer.extend(data.clone())
     figures: dict[str, object] = {
         "replay_bytes_per_transition": bytes_per_transition(buffer),
@@ -264,16 +266,17 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
     for preset in PRESETS_MEASURED:
         net = model_config(preset)
         loss = make_masked_sac_loss(make_actor(net, num_features, graph.k),
-                                    make_qvalue(net, num_features, graph.k), graph.k, gamma=0.99)
+                                    make_qvalue(net, num_features, graph.k), graph.k, gamma=0.99,
+                                    deactivate_vmap=True)
         optimiser = torch.optim.Adam(loss.parameters(), lr=1e-4)
 
-        def update(loss=loss, optimiser=optimiser) -> None:
-            out = loss(buffer.sample())
+        def update(loss=loss, optimiser=optimiser, batch=SAC_BATCH[preset]) -> None:
+            out = loss(buffer.sample(batch))
             optimiser.zero_grad()
             (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
             optimiser.step()
 
-        figures["sac_update_ms"][preset] = _ms_per_call(update, 2)
+        figures["sac_update_ms"][f"{preset}@{SAC_BATCH[preset]}"] = _ms_per_call(update, 2)
     mp.set_start_method("fork", force=True)
     actor = make_actor(model_config("cpu"), num_features, graph.k)
     single = _actor_steps_per_s(env_fn, actor, steps, seed)

@@ -171,6 +171,16 @@ def test_tiny_training_is_killed_resumes_and_continues_with_equal_counters(tmp_p
     assert (run_dir / "learning_curve.png").stat().st_size > 0
     assert (run_dir / "logs").is_dir()
 
+    # A checkpoint that does not match the run's config is refused, and nothing is written.
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    (run_dir / "config.yaml").write_text(yaml.safe_dump({**config, "model": {"preset": "paper"}}))
+    before = {p: p.stat().st_mtime_ns for p in run_dir.rglob("*")}
+    from rasls.train import run
+
+    with pytest.raises(CheckpointError, match="trained with model"):
+        run({"resume": str(run_dir)}, tmp_path / "unused")
+    assert {p: p.stat().st_mtime_ns for p in run_dir.rglob("*")} == before
+
     # A second tiny run (another seed), then the report over both.
     second = subprocess.run(_train_command(tmp_path, ["seed=1"]), env=env, capture_output=True,
                             text=True, timeout=300)
