@@ -297,6 +297,192 @@ class EpisodeConfig:
 
 
 @dataclass(frozen=True)
+class OdometryNoiseConfig:
+    """Wheel-odometry drift: the odometry motion model (Thrun et al., *Probabilistic Robotics*,
+    Sec. 5.4) with variances that grow linearly with the motion (a random walk, so the drift over a
+    path does not depend on how often odometry is read).
+
+    An increment ``(dx, dy, dyaw)`` is split into a turn ``rot1`` towards the direction of travel,
+    a straight ``trans`` and a final turn ``rot2``; each part gets zero-mean Gaussian noise of
+    variance ``alpha1 |rot| + alpha2 |trans|`` (the turns, rad²) or ``alpha3 |trans| + alpha4
+    (|rot1| + |rot2|)`` (the straight part, m²). After ``D`` metres straight the position error is
+    about ``sqrt(alpha3 * D)`` m along the path; all zero gives exact odometry. The defaults, a few
+    percent of drift, suit a small differential-drive robot (a TurtleBot3) without a gyro.
+    """
+
+    rot_var_per_rad: float = 5e-4
+    """``alpha1``: rad² of heading variance per radian turned (a full turn: about 3 degrees)."""
+    rot_var_per_m: float = 2e-4
+    """``alpha2``: rad² of heading variance per metre driven (10 m: about 2.6 degrees)."""
+    trans_var_per_m: float = 1e-3
+    """``alpha3``: m² of distance variance per metre driven (10 m: about 0.1 m)."""
+    trans_var_per_rad: float = 1e-4
+    """``alpha4``: m² of distance variance per radian turned."""
+
+    def __post_init__(self) -> None:
+        require_non_negative(self, "rot_var_per_rad", "rot_var_per_m", "trans_var_per_m",
+                             "trans_var_per_rad")
+
+    @property
+    def is_zero(self) -> bool:
+        """Whether every variance is 0 (odometry is the exact relative motion)."""
+        return not (self.rot_var_per_rad or self.rot_var_per_m or self.trans_var_per_m
+                    or self.trans_var_per_rad)
+
+
+SLAM_BACKENDS = ("oracle", "pose_graph")
+"""Values of :attr:`SlamConfig.backend`."""
+LOOP_ROBUST_KERNELS = ("none", "huber", "cauchy")
+"""Values of :attr:`SlamConfig.loop_robust_kernel`."""
+
+
+@dataclass(frozen=True)
+class SlamConfig:
+    """The SLAM back end: ``"oracle"`` (true poses) or ``"pose_graph"``
+    (:class:`rasls.mapping.pose_graph.PoseGraphSlam`: keyframes, correlative scan matching on a
+    likelihood field, a gtsam pose graph with loop closures, map redraws).
+
+    Windows are half-widths around the prediction: a search over ``x`` spans
+    ``[x - window, x + window]``. Match quality is the share of a scan's end points that land
+    within ``match_inlier_distance_m`` of the map they are matched against (the keyframe scans
+    drawn as polylines).
+
+    Example:
+        >>> from_mapping(SlamConfig, {"backend": "pose_graph", "loop_closure": False}).backend
+        'pose_graph'
+    """
+
+    backend: str = "oracle"
+    """``"oracle"`` (the default: perfect localisation) or ``"pose_graph"``."""
+    keyframe_distance_m: float = 0.3
+    """A new keyframe after this much odometry travel since the last one..."""
+    keyframe_angle_rad: float = 0.3
+    """...or this much turn."""
+    match_resolution_m: float = 0.025
+    """Cell side of the likelihood field scans are matched on (finer than the map)."""
+    match_sigma_m: float = 0.05
+    """Width of the likelihood field: ``exp(-d² / (2 sigma²))`` at ``d`` metres from a hit."""
+    match_window_xy_m: float = 0.1
+    """Search half-width in x and y around the odometry prediction of a keyframe."""
+    match_window_yaw_rad: float = 0.08
+    """Search half-width in yaw around the odometry prediction of a keyframe."""
+    match_step_xy_m: float = 0.05
+    """Coarse search step in x and y (rounded to whole likelihood-field cells)."""
+    match_step_yaw_rad: float = 0.02
+    """Coarse search step in yaw."""
+    match_refine_levels: int = 5
+    """Finer levels after the coarse search; each halves the steps around the best pose (5 end
+    at 1.6 mm and 0.6 mrad)."""
+    match_coarse_points: int = 120
+    """At most this many scan points (evenly strided) score the coarse search."""
+    match_max_gap_m: float = 0.2
+    """Keyframe scans are drawn into the maps they are matched on as polylines: consecutive
+    returns at most this far apart are joined (a larger gap is a depth jump)."""
+    match_polyline_spacing_m: float = 0.025
+    """Sample spacing along those polylines (one likelihood-field cell by default)."""
+    match_inlier_distance_m: float = 0.075
+    """An end point this close to a map hit counts as an inlier of the match quality."""
+    match_min_points: int = 40
+    """Scans with fewer valid returns are not matched (odometry is used)."""
+    min_match_quality: float = 0.5
+    """A keyframe match below this quality is ignored and odometry is used instead."""
+    keyframe_matching: bool = True
+    """Whether keyframes are scan matched on the local map (``False``: raw-odometry factors only,
+    an ablation; loop closures still match scans)."""
+    local_map_keyframes: int = 8
+    """Keyframes (the most recent ones) whose scans form the map a new keyframe is matched on."""
+    local_map_reuse_keyframes: int = 3
+    """Keyframes taken while turning in place (within ``local_map_reuse_distance_m`` of where the
+    local map's likelihood field was drawn) reuse that field, up to this many in a row (0: a
+    fresh field for every keyframe). A field drawn elsewhere would lack what the robot has just
+    seen, e.g. through a door."""
+    local_map_reuse_distance_m: float = 0.05
+    local_map_reuse_margin_m: float = 0.2
+    """Margin, beyond what the scan can reach, of a local-map field drawn for reuse."""
+    loop_closure: bool = True
+    """Whether to search for loop closures at all."""
+    loop_radius_m: float = 1.5
+    """Loop-closure candidates: earlier keyframes whose estimate lies within this distance..."""
+    loop_min_keyframe_gap: int = 20
+    """...and at least this many keyframes back."""
+    loop_interval_keyframes: int = 10
+    """At most one loop-closure attempt every this many keyframes (the search costs time)."""
+    loop_submap_keyframes: int = 2
+    """A candidate is matched on its scan and this many neighbouring keyframe scans each side."""
+    loop_window_xy_m: float = 0.3
+    """Loop-closure search half-width in x and y (the drift it can correct)."""
+    loop_window_yaw_rad: float = 0.2
+    """Loop-closure search half-width in yaw."""
+    loop_step_xy_m: float = 0.05
+    """Coarse loop-closure search step in x and y."""
+    loop_step_yaw_rad: float = 0.02
+    """Coarse loop-closure search step in yaw."""
+    loop_min_quality: float = 0.85
+    """A loop closure is accepted only at or above this match quality. On an embedded office,
+    scans forced onto places 2 m or more away reached 0.83 at most, while 90 % of true revisits
+    (within ``loop_radius_m``) scored above 0.84."""
+    prior_sigma_xy_m: float = 1e-3
+    """Prior on the first keyframe (the map frame is the start pose)."""
+    prior_sigma_yaw_rad: float = 1e-3
+    match_sigma_xy_m: float = 0.02
+    """Standard deviation of a scan-matched keyframe-to-keyframe factor, x and y."""
+    match_sigma_yaw_rad: float = 0.01
+    odometry_sigma_xy_m: float = 0.05
+    """Standard deviation of a raw-odometry factor (when the match fails), x and y."""
+    odometry_sigma_yaw_rad: float = 0.05
+    loop_sigma_xy_m: float = 0.04
+    """Standard deviation of a loop-closure factor, x and y."""
+    loop_sigma_yaw_rad: float = 0.02
+    loop_robust_kernel: str = "huber"
+    """M-estimator on loop-closure factors: ``"none"``, ``"huber"`` or ``"cauchy"``."""
+    loop_robust_k: float = 1.345
+    """The M-estimator's threshold, in standard deviations of the whitened error."""
+    loop_extra_iterations: int = 3
+    """Extra iSAM2 iterations after a loop closure (each relinearises and re-solves)."""
+    relinearize_threshold: float = 0.01
+    """iSAM2 relinearises a variable whose update exceeds this (m or rad)."""
+    redraw_tolerance_m: float = 0.02
+    """The map is redrawn when an optimisation moves a keyframe by more than this..."""
+    redraw_tolerance_rad: float = 0.006
+    """...or turns one by more than this (0.006 rad moves a point 3.5 m away by 2 cm)."""
+
+    def __post_init__(self) -> None:
+        require(self.backend in SLAM_BACKENDS, "SlamConfig", "backend",
+                f"must be one of {list(SLAM_BACKENDS)}", self.backend)
+        require_positive(self, "keyframe_distance_m", "keyframe_angle_rad", "match_resolution_m",
+                         "match_sigma_m", "match_step_xy_m", "match_step_yaw_rad",
+                         "match_max_gap_m", "match_polyline_spacing_m",
+                         "match_inlier_distance_m", "loop_radius_m", "loop_step_xy_m",
+                         "loop_step_yaw_rad", "prior_sigma_xy_m", "prior_sigma_yaw_rad",
+                         "match_sigma_xy_m", "match_sigma_yaw_rad", "odometry_sigma_xy_m",
+                         "odometry_sigma_yaw_rad", "loop_sigma_xy_m", "loop_sigma_yaw_rad",
+                         "loop_robust_k", "relinearize_threshold")
+        require_non_negative(self, "match_window_xy_m", "match_window_yaw_rad",
+                             "loop_window_xy_m", "loop_window_yaw_rad", "redraw_tolerance_m",
+                             "local_map_reuse_margin_m", "local_map_reuse_distance_m",
+                             "redraw_tolerance_rad")
+        require_unit_interval(self, "min_match_quality", "loop_min_quality")
+        for name in ("match_window_yaw_rad", "loop_window_yaw_rad"):
+            require(getattr(self, name) < math.pi, "SlamConfig", name, "must be below pi",
+                    getattr(self, name))
+        for name, low in (("match_refine_levels", 0), ("match_coarse_points", 1),
+                          ("match_min_points", 1),
+                          ("local_map_keyframes", 1), ("local_map_reuse_keyframes", 0),
+                          ("loop_min_keyframe_gap", 1),
+                          ("loop_interval_keyframes", 1), ("loop_submap_keyframes", 0),
+                          ("loop_extra_iterations", 0)):
+            value = getattr(self, name)
+            require(isinstance(value, int) and not isinstance(value, bool) and value >= low,
+                    "SlamConfig", name, f"must be an integer >= {low}", value)
+        for name in ("keyframe_matching", "loop_closure"):
+            require(isinstance(getattr(self, name), bool), "SlamConfig", name,
+                    "must be true or false", getattr(self, name))
+        require(self.loop_robust_kernel in LOOP_ROBUST_KERNELS, "SlamConfig",
+                "loop_robust_kernel", f"must be one of {list(LOOP_ROBUST_KERNELS)}",
+                self.loop_robust_kernel)
+
+
+@dataclass(frozen=True)
 class WorldConfig:
     """Everything the waypoint environment needs besides the scene."""
 
@@ -307,6 +493,8 @@ class WorldConfig:
     mapping: MappingConfig = field(default_factory=MappingConfig)
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+    odometry: OdometryNoiseConfig = field(default_factory=OdometryNoiseConfig)
+    slam: SlamConfig = field(default_factory=SlamConfig)
 
 
 T = TypeVar("T")
@@ -348,5 +536,5 @@ def from_mapping(cls: type[T], values: Mapping[str, Any] | None, where: str = ""
 _CONFIG_CLASSES: dict[str, type] = {
     c.__name__: c
     for c in (RobotConfig, LidarConfig, CameraConfig, DetectorConfig, MappingConfig,
-              NavigationConfig, EpisodeConfig, WorldConfig)
+              NavigationConfig, EpisodeConfig, OdometryNoiseConfig, SlamConfig, WorldConfig)
 }

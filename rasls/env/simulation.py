@@ -16,6 +16,8 @@ import numpy as np
 from rasls.config import WorldConfig
 from rasls.mapping.cells import FREE
 from rasls.mapping.grid import GridGeometry
+from rasls.mapping.metrics import absolute_trajectory_error, map_accuracy
+from rasls.mapping.odometry import noisy_odometry
 from rasls.mapping.semantic import SemanticLayer
 from rasls.mapping.slam import OracleSlam, SlamBackend, relative_pose
 from rasls.navigation.costmap import inflate_for
@@ -45,6 +47,16 @@ def map_grid_for(scene: Scene, config: WorldConfig) -> GridGeometry:
                                     config.mapping.resolution_m)
 
 
+def make_slam(grid: GridGeometry, config: WorldConfig) -> SlamBackend:
+    """The SLAM back end ``config.slam.backend`` names: :class:`OracleSlam` (``"oracle"``) or
+    :class:`~rasls.mapping.pose_graph.PoseGraphSlam` (``"pose_graph"``, imported on demand)."""
+    if config.slam.backend == "pose_graph":
+        from rasls.mapping.pose_graph import PoseGraphSlam
+
+        return PoseGraphSlam(grid, config.mapping, config.slam)
+    return OracleSlam(grid, config.mapping)
+
+
 def _frame_change(true_pose: np.ndarray,
                   estimated_pose: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     """A function taking world points ``[n, 2]`` seen from ``true_pose`` to the map frame in
@@ -69,9 +81,9 @@ class OfficeSimulation:
     Args:
         scene: the office.
         config: robot, sensors, mapping and navigation settings.
-        rng: randomness for sensor noise and the detector.
+        rng: randomness for sensor and odometry noise and the detector.
         detector: replaces the default :class:`SegmentationDetector` (a trained network, say).
-        slam: replaces the default :class:`OracleSlam`.
+        slam: replaces the back end ``config.slam`` selects (:func:`make_slam`).
     """
 
     def __init__(self, scene: Scene, config: WorldConfig, rng: np.random.Generator,
@@ -84,7 +96,7 @@ class OfficeSimulation:
         self.lidar = Lidar(self.world, config.lidar)
         self.camera = DepthCamera(self.world, config.camera)
         self.detector = detector or SegmentationDetector(self.world.body_labels, config.detector)
-        self.slam = slam or OracleSlam(self.grid, config.mapping)
+        self.slam = slam or make_slam(self.grid, config)
         self.semantic = SemanticLayer(self.grid, num_classes=len(SEMANTIC_CLASSES),
                                       min_observations=config.mapping.semantic_min_observations)
         self.ground_truth = rasterize_scene(
@@ -108,13 +120,17 @@ class OfficeSimulation:
         """Back to the start pose with empty maps, then one scan and one camera frame.
 
         The lidar's and the detector's noise draw from their own streams, spawned from ``rng``,
-        so that changing one sensor's settings leaves the other's noise unchanged.
+        so that changing one sensor's settings leaves the other's noise unchanged. The odometry
+        noise draws from a stream spawned from the lidar's seed (which leaves the lidar's and the
+        detector's streams as they were before odometry had noise).
         """
         self._lidar_rng, self._detector_rng = self.rng.spawn(2)
+        (self._odometry_rng,) = self._lidar_rng.spawn(1)
         start = self.scene.robot_start
         self.world.set_robot_pose(np.array([start.x, start.y, start.yaw]))
         self.world.time_s = 0.0
         self.slam.reset(self.world.robot_pose)
+        self._true_trajectory = [self.world.robot_pose]
         self.semantic.reset()
         self.path_length_m = 0.0
         self.collisions = 0
@@ -129,9 +145,11 @@ class OfficeSimulation:
         now = self.world.time_s
         if now + 1e-9 >= self._next_scan_s:
             true_pose = self.world.robot_pose
-            odometry = relative_pose(self._last_odometry_pose, true_pose)
+            odometry = noisy_odometry(relative_pose(self._last_odometry_pose, true_pose),
+                                      self.config.odometry, self._odometry_rng)
             self._last_odometry_pose = true_pose
             self.slam.update(odometry, self.lidar.scan(self._lidar_rng), true_pose=true_pose)
+            self._true_trajectory.append(true_pose)
             self._next_scan_s = now + 1.0 / self.config.lidar.rate_hz
         if now + 1e-9 >= self._next_frame_s:
             found = self.detector.detect(self.camera.capture(), self._detector_rng)
@@ -182,6 +200,22 @@ class OfficeSimulation:
         """Known-free cells over the reachable free cells of the ground truth (both on the map)."""
         belief = self.belief() if belief is None else belief
         return float(np.count_nonzero((belief == FREE) & self._reachable)) / self._reachable_count
+
+    @property
+    def true_trajectory(self) -> np.ndarray:
+        """``[T, 3]`` true poses at the instants of ``slam.trajectory`` (the reset, then every
+        scan)."""
+        return np.stack(self._true_trajectory)
+
+    def slam_metrics(self) -> dict[str, float]:
+        """The episode's SLAM quality so far: ``ate_rmse_m``, the absolute trajectory error
+        (metres) of ``slam.trajectory`` against :attr:`true_trajectory`, and ``map_accuracy``,
+        the share of known belief cells that the ground-truth raster agrees with (see
+        :mod:`rasls.mapping.metrics`)."""
+        return {
+            "ate_rmse_m": absolute_trajectory_error(self.slam.trajectory, self.true_trajectory),
+            "map_accuracy": map_accuracy(self.belief(), self.ground_truth.occupancy),
+        }
 
     def close(self) -> None:
         self.world.close()
