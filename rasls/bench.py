@@ -1,7 +1,7 @@
 """``python -m rasls.bench``: speed figures of the office world, printed as one JSON object.
 
     python -m rasls.bench [steps=40] [repeats=200] [scene=val] [camera=WIDTHxHEIGHT]
-                          [training=true]
+                          [training=true] [slam=true]
 
 Measured on the first scene of ``scene`` (the embedded validation set by default) with the lidar
 and camera at their configured rates during motion, all in one process on one thread:
@@ -30,6 +30,11 @@ and camera at their configured rates during motion, all in one process on one th
   with the ``cpu`` actor (after the workers started), against ``single_process_actor_steps_per_s``
   (one environment, the same actor) and ``collector_speedup`` = their ratio;
 - ``replay_bytes_per_transition``: storage bytes of one compact stored transition;
+- with SLAM (``slam=true``, the default): ``slam_update_ms`` per keyframe of the pose-graph back
+  end (scan matching, iSAM2, loop closures), ``map_redraw_ms`` with 300 keyframes and
+  ``slam_decision_step``: a decision step of the waypoint environment under the oracle and under
+  ``pose_graph`` on the same waypoints, and their ratio (see
+  :mod:`rasls.mapping.slam_eval`);
 - ``diffmap_reward_ms``: the differential-map filter (``filter_new_area``) on the beliefs before and
   after one decision step, cropped to 300 x 300 cells.
 """
@@ -58,7 +63,7 @@ from rasls.scene import Scene
 from rasls.transforms import GraphAugmentation, filter_new_area
 
 DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": "",
-            "training": True}
+            "training": True, "slam": True}
 SAC_BATCH = {"cpu": 128, "paper": 16}
 """Batch size of the ``sac_update_ms`` figure per preset: the ``paper`` network at batch 128
 needs more than the 24 GB of a 2-core CPU machine."""
@@ -343,6 +348,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
     figures.update(graph_episode_figures(scene, config, args["seed"]))
     figures.update(reward_figures(env, args["seed"], args["repeats"]))
+    if args["slam"]:
+        from rasls.mapping.slam_eval import decision_step_figures, slam_figures
+
+        figures.update(slam_figures(keyframes=300, seed=args["seed"]))
+        figures["slam_decision_step"] = decision_step_figures(steps=8, seed=args["seed"])
     if args["training"]:
         figures.update(training_figures(scene, config, args["steps"], args["seed"],
                                         max(5, args["repeats"] // 10)))

@@ -71,13 +71,17 @@ class EpisodeRecord:
     path_length_m: float
     collisions: int
     planning_ms_per_decision: float
+    ate_rmse_m: float = math.nan
+    """Absolute trajectory error of the SLAM estimate (0 under the oracle back end)."""
+    map_accuracy: float = math.nan
+    """Share of known belief cells that agree with the ground-truth raster."""
     coverage_per_step: list[float] = field(default_factory=list)
     trajectory_xy: np.ndarray | None = field(default=None, repr=False)
     decision_xy: np.ndarray | None = field(default=None, repr=False)
 
     CSV_FIELDS = ("method", "scene", "episode", "seed", "success", "crashed", "final_coverage",
                   "decision_steps", "exploration_time_s", "path_length_m", "collisions",
-                  "planning_ms_per_decision")
+                  "planning_ms_per_decision", "ate_rmse_m", "map_accuracy")
 
     def csv_row(self) -> dict[str, object]:
         row = asdict(self)
@@ -113,12 +117,14 @@ def run_episode(env: RASLSEnv, planner: Planner, method: str, episode: int,
             break
         td = step_mdp(td)
     success = coverage[-1] >= success_coverage and not crashed
+    slam_metrics = sim.slam_metrics()
     return EpisodeRecord(
         method=method, scene=env.scene.name, episode=episode, seed=seed, success=success,
         crashed=crashed, final_coverage=coverage[-1], decision_steps=len(coverage) - 1,
         exploration_time_s=success_time if success else sim.time_s,
         path_length_m=sim.path_length_m, collisions=collisions,
         planning_ms_per_decision=1e3 * float(np.mean(planning_s)),
+        ate_rmse_m=slam_metrics["ate_rmse_m"], map_accuracy=slam_metrics["map_accuracy"],
         coverage_per_step=coverage, trajectory_xy=env.episode_trajectory_xy,
         decision_xy=env.decision_points_xy[:-1],
     )
@@ -145,6 +151,8 @@ def summarise(records: Sequence[EpisodeRecord], max_steps: int) -> dict[str, dic
             "exploration_time_s": _stats([r.exploration_time_s for r in mine]),
             "path_length_m": _stats([r.path_length_m for r in mine]),
             "collisions_per_episode": float(np.mean([r.collisions for r in mine])),
+            "ate_rmse_m_mean": float(np.mean([r.ate_rmse_m for r in mine])),
+            "map_accuracy_mean": float(np.mean([r.map_accuracy for r in mine])),
             "coverage_per_step": padded.mean(axis=0).round(5).tolist(),
             "coverage_per_step_std": padded.std(axis=0).round(5).tolist(),
             "final_coverage_mean": float(np.mean([r.final_coverage for r in mine])),
@@ -193,8 +201,9 @@ def plot_coverage(summary: dict[str, dict], out_png: Path) -> Path:
 
 
 DEFAULTS = {"scenes": "val", "methods": ["frontier"], "episodes": 1, "seed": 0,
-            "out": "runs/evaluate", "max_steps": 0}
-"""Command-line keys; ``max_steps=0`` keeps the configured decision-step budget."""
+            "out": "runs/evaluate", "max_steps": 0, "slam": "oracle"}
+"""Command-line keys; ``max_steps=0`` keeps the configured decision-step budget; ``slam`` is
+the back end (``oracle`` or ``pose_graph``)."""
 
 
 def evaluate(scenes: list[Scene], methods: list[str], episodes: int, seed: int, out: Path,
@@ -245,6 +254,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise UsageError(f"{key}={args[key]}: must be at least "
                                  f"{1 if key == 'episodes' else 0}")
         config = WorldConfig()
+        if args["slam"] not in ("oracle", "pose_graph"):
+            raise UsageError(f"slam={args['slam']!r}: must be oracle or pose_graph")
+        config = replace(config, slam=replace(config.slam, backend=args["slam"]))
         if args["max_steps"] > 0:
             config = replace(config, episode=replace(config.episode,
                                                      max_decision_steps=args["max_steps"]))

@@ -78,9 +78,22 @@ def test_command_line_writes_every_output(tmp_path):
                                         "coverage_per_step", "planning_ms_per_decision"}
 
 
+def test_pose_graph_evaluation_reports_trajectory_error_and_map_accuracy(tmp_path):
+    scene = str(min(load_embedded("val"), key=lambda s: s.size_m[0] * s.size_m[1]).source)
+    out = tmp_path / "eval"
+    assert main([f"scenes={scene}", "methods=[frontier]", "episodes=1", "max_steps=3",
+                 "slam=pose_graph", f"out={out}"]) == 0
+    row = next(csv.DictReader((out / "episodes.csv").open()))
+    # Noisy odometry corrected by scan matching: a small error, but not the oracle's zero.
+    assert 0.0 < float(row["ate_rmse_m"]) < 0.2
+    assert 0.9 < float(row["map_accuracy"]) <= 1.0
+    summary = json.loads((out / "summary.json").read_text())["frontier"]
+    assert summary["ate_rmse_m_mean"] == pytest.approx(float(row["ate_rmse_m"]), abs=1e-3)
+
+
 @pytest.mark.parametrize("argv", [
     ["methods=[nope]"], ["methods=[]"], ["episodes=0"], ["seed=-1"], ["max_steps=-3"],
-    ["scenes=/nonexistent/folder"], ["colour=blue"], ["episodes"],
+    ["scenes=/nonexistent/folder"], ["colour=blue"], ["episodes"], ["slam=gmapping"],
 ])
 def test_command_line_refuses_bad_input(argv, tmp_path, capsys):
     assert main([*argv, f"out={tmp_path / 'x'}"]) == 2
