@@ -50,3 +50,16 @@ def test_compare_runs_a_policy_and_the_random_neighbour_on_the_same_seeds(tmp_pa
 def test_compare_refuses_a_missing_policy_file(tmp_path, capsys):
     assert compare.main([f"policies=[{tmp_path / 'none.pt'}]"]) == 2
     assert "none.pt: no such file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["rasls", "no_semantics", "ariadne"])
+def test_shipped_policies_load_and_act_validly(name):
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "policies" / f"{name}.pt"
+    actor, meta = load_policy(path)
+    assert meta["num_features"] == (5 if meta["chain"].get("semantics", True) else 4)
+    td = random_observation(900, meta["k"], meta["num_features"], batch_shape=(8,))
+    with torch.no_grad():
+        action = actor(td)["action"]
+    assert td["action_mask"].gather(-1, action.unsqueeze(-1)).all()
