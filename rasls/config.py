@@ -37,6 +37,14 @@ def require_positive(obj: Any, *names: str) -> None:
                 "must be a finite positive number", value)
 
 
+def require_int(obj: Any, least: int, *names: str) -> None:
+    """Each field ``names`` of ``obj`` is an integer (not a bool) of at least ``least``."""
+    for name in names:
+        value = getattr(obj, name)
+        require(isinstance(value, int) and not isinstance(value, bool) and value >= least,
+                type(obj).__name__, name, f"must be an integer >= {least}", value)
+
+
 def require_non_negative(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
@@ -471,9 +479,7 @@ class SlamConfig:
                           ("loop_min_keyframe_gap", 1),
                           ("loop_interval_keyframes", 1), ("loop_submap_keyframes", 0),
                           ("loop_extra_iterations", 0)):
-            value = getattr(self, name)
-            require(isinstance(value, int) and not isinstance(value, bool) and value >= low,
-                    "SlamConfig", name, f"must be an integer >= {low}", value)
+            require_int(self, low, name)
         for name in ("keyframe_matching", "loop_closure"):
             require(isinstance(getattr(self, name), bool), "SlamConfig", name,
                     "must be true or false", getattr(self, name))

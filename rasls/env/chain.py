@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from torchrl.envs import ActionMask, Compose, RewardSum, TransformedEnv
 
-from rasls.config import require, require_non_negative, require_positive
+from rasls.config import require, require_int, require_non_negative, require_positive
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.transforms import (
     CollisionPenalty,
@@ -56,9 +56,7 @@ class ChainConfig:
     def __post_init__(self) -> None:
         for name, least in (("lattice_rows", 2), ("lattice_cols", 2), ("neighbours", 1),
                             ("layout_depth", 0), ("map_reward_open_kernel", 0)):
-            value = getattr(self, name)
-            require(isinstance(value, int) and not isinstance(value, bool) and value >= least,
-                    "ChainConfig", name, f"must be an integer >= {least}", value)
+            require_int(self, least, name)
         require_positive(self, "utility_scale", "visited_radius_m")
         require_non_negative(self, "map_reward_scale", "travel_scale", "frontier_reward_scale",
                              "map_reward_threshold")

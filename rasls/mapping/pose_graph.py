@@ -214,16 +214,12 @@ class PoseGraphSlam(SlamBackend):
         self._anchors.append(anchor)
         self._offsets.append(np.asarray(offset, dtype=np.float64).copy())
         if scan is not None:
-            self._insert(scan, self._pose)
+            self._insert_scan(scan, self._pose)
         if keyframe:  # the scan is a keyframe's: redraws insert it with the keyframes
             self._last_scan = None
         elif scan is not None:
             self._last_scan = (scan, anchor, self._offsets[-1])
         return self._pose.copy()
-
-    def _insert(self, scan: LidarScan, pose: np.ndarray) -> None:
-        self._map.insert_scan(scan.sensor_pose(pose), scan.ranges_m, scan.angles_rad,
-                              scan.max_range_m, min_range_m=scan.min_range_m)
 
     # ------------------------------------------------------------------ keyframes
     def _first_keyframe(self, pose: np.ndarray, scan: LidarScan) -> None:
@@ -405,10 +401,10 @@ class PoseGraphSlam(SlamBackend):
         start = time.perf_counter()
         self._map.reset()
         for pose, scan in zip(self._kf_poses, self._kf_scans, strict=True):
-            self._insert(scan, pose)
+            self._insert_scan(scan, pose)
         if self._last_scan is not None:
             scan, anchor, offset = self._last_scan
-            self._insert(scan, compose_pose(self._kf_poses[anchor], offset))
+            self._insert_scan(scan, compose_pose(self._kf_poses[anchor], offset))
         anchors = np.asarray(self._anchors)
         offsets = np.asarray(self._offsets)
         trajectory = offsets.copy()

@@ -184,11 +184,13 @@ class SlamBackend(ABC):
         self._pose = np.asarray(pose, dtype=np.float64).reshape(3).copy()
         self._trajectory.append(self._pose.copy())
         if scan is not None:
-            self._map.insert_scan(
-                scan.sensor_pose(self._pose), scan.ranges_m, scan.angles_rad, scan.max_range_m,
-                min_range_m=scan.min_range_m,
-            )
+            self._insert_scan(scan, self._pose)
         return self._pose.copy()
+
+    def _insert_scan(self, scan: LidarScan, robot_pose: np.ndarray) -> None:
+        """Integrate ``scan`` into the owned grid as taken at ``robot_pose`` (map frame)."""
+        self._map.insert_scan(scan.sensor_pose(robot_pose), scan.ranges_m, scan.angles_rad,
+                              scan.max_range_m, min_range_m=scan.min_range_m)
 
 
 class OracleSlam(SlamBackend):

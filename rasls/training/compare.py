@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 import rasls
@@ -30,32 +31,40 @@ from rasls.models import load_policy
 from rasls.scene import Scene
 
 DEFAULTS = {"policies": [], "scenes": "val", "episodes": 3, "max_steps": 32, "seed": 0,
-            "out": "", "random": True, "success_coverage": 0.95}
+            "out": "", "random": True}
 RANDOM = "random_neighbour"
+
+
+def greedy_episode(env: EnvBase, actor: torch.nn.Module | None, max_steps: int,
+                   seed: int) -> dict[str, float]:
+    """One episode of at most ``max_steps`` decisions, seeded ``seed``: the masked argmax of
+    ``actor``, or random valid slots when ``None``. Final coverage, success (the environment's
+    ``episode.success_coverage``), decision steps and simulated time."""
+    env.set_seed(seed)
+    if actor is None:  # random slots come from torch's global stream; a greedy actor draws none
+        torch.manual_seed(seed)
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        rollout = env.rollout(max_steps, actor, break_when_any_done=True)
+    last = rollout[-1]["next"]
+    coverage = float(last["coverage"])
+    threshold = env.base_env.world_config.episode.success_coverage
+    return {"coverage": coverage, "success": float(coverage >= threshold),
+            "steps": float(rollout.shape[0]), "time_s": float(last["episode_time_s"])}
 
 
 def run_method(scene: Scene, actor: torch.nn.Module | None, chain: dict[str, Any],
                episodes: int, max_steps: int, seed: int) -> list[dict[str, float]]:
     """``episodes`` greedy episodes of ``actor`` (random valid slots when ``None``) on
-    ``scene``; one row per episode."""
+    ``scene``, episode ``e`` seeded ``seed + e``; one row per episode."""
     env = rasls.make_env(scene, chain=chain, episode={"max_decision_steps": max_steps})
-    rows = []
     try:
-        for episode in range(episodes):
-            env.set_seed(seed + episode)
-            torch.manual_seed(seed + episode)
-            with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-                rollout = env.rollout(max_steps, actor, break_when_any_done=True)
-            last = rollout[-1]["next"]
-            rows.append({"coverage": float(last["coverage"]), "steps": float(rollout.shape[0]),
-                         "time_s": float(last["episode_time_s"])})
+        return [greedy_episode(env, actor, max_steps, seed + e) for e in range(episodes)]
     finally:
         env.close()
-    return rows
 
 
 def compare(policies: dict[str, Path], scenes: list[Scene], episodes: int, max_steps: int,
-            seed: int, include_random: bool, success_coverage: float) -> dict[str, dict]:
+            seed: int, include_random: bool) -> dict[str, dict]:
     methods: dict[str, tuple[torch.nn.Module | None, dict[str, Any]]] = {}
     for name, path in policies.items():
         actor, meta = load_policy(path)
@@ -71,7 +80,7 @@ def compare(policies: dict[str, Path], scenes: list[Scene], episodes: int, max_s
         steps = np.array([r["steps"] for r in rows])
         results[name] = {"episodes": len(rows),
                          "coverage": {"mean": float(coverage.mean()), "std": float(coverage.std())},
-                         "success_rate": float((coverage >= success_coverage).mean()),
+                         "success_rate": float(np.mean([r["success"] for r in rows])),
                          "steps": {"mean": float(steps.mean()), "std": float(steps.std())},
                          "time_s_mean": float(np.mean([r["time_s"] for r in rows]))}
     return results
@@ -101,7 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise UsageError("nothing to compare: give policies=[...] or random=true")
         scenes = resolve_scenes(args["scenes"])
         results = compare(policies, scenes, args["episodes"], args["max_steps"], args["seed"],
-                          args["random"], args["success_coverage"])
+                          args["random"])
     except (UsageError, ValueError) as err:
         print(f"rasls.training.compare: {err}", file=sys.stderr)
         return 2

@@ -16,16 +16,10 @@ from rasls.config import (
     from_mapping,
     is_finite_number,
     require,
+    require_int,
     require_positive,
 )
 from rasls.env.chain import ChainConfig
-
-
-def _require_int(obj: Any, least: int, *names: str) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        require(isinstance(value, int) and not isinstance(value, bool) and value >= least,
-                type(obj).__name__, name, f"must be an integer >= {least}", value)
 
 
 @dataclass(frozen=True)
@@ -85,8 +79,8 @@ class CollectorSection:
     start_method: str = "spawn"
 
     def __post_init__(self) -> None:
-        _require_int(self, 1, "workers", "frames_per_batch", "total_frames")
-        _require_int(self, 0, "init_random_frames")
+        require_int(self, 1, "workers", "frames_per_batch", "total_frames")
+        require_int(self, 0, "init_random_frames")
         require(self.frames_per_batch % self.workers == 0, "collector", "frames_per_batch",
                 f"must be a multiple of collector.workers = {self.workers}",
                 self.frames_per_batch)
@@ -111,9 +105,9 @@ class OptimSection:
 
     def __post_init__(self) -> None:
         require_positive(self, "actor_lr", "value_lr", "alpha_lr", "grad_clip_norm")
-        _require_int(self, 1, "batch_size", "replay_capacity", "eval_episodes",
+        require_int(self, 1, "batch_size", "replay_capacity", "eval_episodes",
                      "eval_max_decision_steps", "checkpoint_every_batches", "keep_checkpoints")
-        _require_int(self, 0, "updates_per_batch", "eval_every_batches")
+        require_int(self, 0, "updates_per_batch", "eval_every_batches")
 
 
 @dataclass(frozen=True)
@@ -149,8 +143,8 @@ class TrainSettings:
     logger: LoggerSection = field(default_factory=LoggerSection)
 
     def __post_init__(self) -> None:
-        _require_int(self, 0, "seed")
-        _require_int(self, 1, "threads")
+        require_int(self, 0, "seed")
+        require_int(self, 1, "threads")
         require(self.device == "cpu" or self.device.startswith("cuda"), "", "device",
                 "must be cpu or cuda[:n]", self.device)
 

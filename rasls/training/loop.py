@@ -29,7 +29,7 @@ import torch.multiprocessing as mp
 from tensordict import TensorDictBase
 from torchrl.collectors import MultiSyncCollector
 from torchrl.envs import EnvBase
-from torchrl.envs.utils import ExplorationType, set_exploration_type
+from torchrl.envs.utils import ExplorationType
 from torchrl.objectives import SoftUpdate
 from torchrl.record.loggers import CSVLogger, Logger
 from torchrl.weight_update import SharedMemWeightSyncScheme
@@ -47,6 +47,7 @@ from rasls.training.checkpoint import (
     save_checkpoint,
     set_rng_state,
 )
+from rasls.training.compare import greedy_episode
 from rasls.training.config import TrainSettings
 from rasls.training.replay import (
     bytes_per_transition,
@@ -68,22 +69,20 @@ def make_env_factory(settings: TrainSettings, scenes: str) -> functools.partial:
                              **settings.env.world)
 
 
-def episode_stats(batch: TensorDictBase) -> list[dict[str, float]]:
-    """One row per episode that ended in ``batch`` (any batch shape): final coverage, success,
-    decision steps, return."""
+def episode_stats(batch: TensorDictBase, success_coverage: float) -> list[dict[str, float]]:
+    """One row per episode that ended in ``batch`` (any batch shape): final coverage, success
+    (coverage of at least ``success_coverage``), decision steps, return."""
     done = batch["next", "done"].reshape(-1)
     if not done.any():
         return []
-    nxt = batch["next"].reshape(-1)[done]
-    coverage = nxt["coverage"].reshape(-1)
-    terminated = nxt["terminated"].reshape(-1)
-    rows = []
-    for i in range(coverage.numel()):
-        rows.append({"coverage": float(coverage[i]),
-                     "success": float(bool(terminated[i]) and float(coverage[i]) >= 0.95),
-                     "length": float(nxt["decision_step"].reshape(-1)[i]),
-                     "return": float(nxt["episode_reward"].reshape(-1)[i])})
-    return rows
+    ended = batch["next"].reshape(-1)[done]
+    columns = {"coverage": ended["coverage"].reshape(-1).tolist(),
+               "length": ended["decision_step"].reshape(-1).tolist(),
+               "return": ended["episode_reward"].reshape(-1).tolist()}
+    return [{"coverage": float(c), "success": float(c >= success_coverage), "length": float(n),
+             "return": float(r)}
+            for c, n, r in zip(columns["coverage"], columns["length"], columns["return"],
+                               strict=True)]
 
 
 def reward_term_means(batch: TensorDictBase) -> dict[str, float]:
@@ -98,17 +97,12 @@ def reward_term_means(batch: TensorDictBase) -> dict[str, float]:
 
 def greedy_evaluation(env: EnvBase, actor: torch.nn.Module, episodes: int,
                       max_steps: int, seed: int) -> dict[str, float]:
-    """Mean final coverage, success rate and decision steps of the greedy policy."""
-    rows = []
-    env.set_seed(seed)
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        for _ in range(episodes):
-            rollout = env.rollout(max_steps, actor, break_when_any_done=True)
-            last = rollout[-1]["next"]
-            coverage = float(last["coverage"])
-            rows.append({"coverage": coverage, "success": float(coverage >= 0.95),
-                         "length": float(rollout.shape[0])})
-    return {f"eval_{key}": float(np.mean([r[key] for r in rows])) for key in rows[0]}
+    """Mean final coverage, success rate and decision steps of the greedy policy over
+    ``episodes`` episodes (:func:`rasls.training.compare.greedy_episode`)."""
+    rows = [greedy_episode(env, actor, max_steps, seed + e) for e in range(episodes)]
+    return {f"eval_{name}": float(np.mean([r[key] for r in rows]))
+            for name, key in (("coverage", "coverage"), ("success", "success"),
+                              ("length", "steps"))}
 
 
 @dataclass
@@ -129,7 +123,7 @@ def _make_loggers(settings: TrainSettings, run_dir: Path) -> list[Logger]:
             from torchrl.record.loggers import TensorboardLogger
 
             loggers.append(TensorboardLogger(exp_name="tensorboard", log_dir=str(run_dir)))
-        except (ImportError, ModuleNotFoundError):
+        except ImportError:
             if settings.logger.tensorboard is True:
                 raise
     return loggers
@@ -147,6 +141,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
     torch.set_num_threads(settings.threads)
     torch.manual_seed(settings.seed)
 
+    success_coverage = settings.env.world_config().episode.success_coverage
     probe = make_env_factory(settings, settings.env.train_scenes)()
     num_features = probe.observation_spec["node_features"].shape[-1]
     graph = next(t for t in probe.transform if isinstance(t, GraphAugmentation))
@@ -217,7 +212,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
             batch = batch.reshape(-1)
             counters.frames += batch.numel()
             counters.batches += 1
-            ended = episode_stats(batch)
+            ended = episode_stats(batch, success_coverage)
             counters.episodes += len(ended)
             recent.extend(ended)
             episodes.extend({"frames": counters.frames, **e} for e in ended)
@@ -298,6 +293,8 @@ def _update(loss: Any, replay: Any, optimisers: dict[str, torch.optim.Optimizer]
     """``updates_per_batch`` SAC updates; the mean of each logged loss value."""
     sums: dict[str, float] = {}
     n = settings.optim.updates_per_batch
+    params = [p for optimiser in optimisers.values() for group in optimiser.param_groups
+              for p in group["params"]]
     for _ in range(n):
         sample = replay.sample()
         out = loss(sample)
@@ -305,8 +302,6 @@ def _update(loss: Any, replay: Any, optimisers: dict[str, torch.optim.Optimizer]
         for optimiser in optimisers.values():
             optimiser.zero_grad()
         total.backward()
-        params = [p for group in optimisers.values() for g in group.param_groups
-                  for p in g["params"]]
         torch.nn.utils.clip_grad_norm_(params, settings.optim.grad_clip_norm)
         for optimiser in optimisers.values():
             optimiser.step()
