@@ -8,6 +8,7 @@ length, simulated time, coverage).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 
@@ -19,7 +20,13 @@ from rasls.mapping.grid import GridGeometry
 from rasls.mapping.metrics import absolute_trajectory_error, map_accuracy
 from rasls.mapping.odometry import noisy_odometry
 from rasls.mapping.semantic import SemanticLayer
-from rasls.mapping.slam import OracleSlam, SlamBackend, relative_pose
+from rasls.mapping.slam import (
+    OracleSlam,
+    SlamBackend,
+    compose_pose,
+    relative_pose,
+    transform_points,
+)
 from rasls.navigation.costmap import inflate_for
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
 from rasls.scene.raster import GroundTruthRaster, rasterize_scene
@@ -60,19 +67,12 @@ def make_slam(grid: GridGeometry, config: WorldConfig) -> SlamBackend:
 def _frame_change(true_pose: np.ndarray,
                   estimated_pose: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     """A function taking world points ``[n, 2]`` seen from ``true_pose`` to the map frame in
-    which the robot stands at ``estimated_pose`` (the identity when the two agree)."""
+    which the robot stands at ``estimated_pose`` (the identity when the two agree): the rigid
+    motion ``estimated ⊕ true⁻¹``."""
     if np.array_equal(true_pose, estimated_pose):
         return lambda points_xy: points_xy
-    c_t, s_t = math.cos(true_pose[2]), math.sin(true_pose[2])
-    c_e, s_e = math.cos(estimated_pose[2]), math.sin(estimated_pose[2])
-    to_robot = np.array([[c_t, s_t], [-s_t, c_t]])
-    to_map = np.array([[c_e, -s_e], [s_e, c_e]])
-
-    def transform(points_xy: np.ndarray) -> np.ndarray:
-        robot_frame = (points_xy - true_pose[:2]) @ to_robot.T
-        return robot_frame @ to_map.T + estimated_pose[:2]
-
-    return transform
+    world_to_map = compose_pose(estimated_pose, relative_pose(true_pose, np.zeros(3)))
+    return functools.partial(transform_points, world_to_map)
 
 
 class OfficeSimulation:

@@ -31,7 +31,7 @@ import cv2
 import numba
 import numpy as np
 
-from rasls.mapping.slam import LidarScan, wrap_angle
+from rasls.mapping.slam import LidarScan, transform_points, wrap_angle
 
 REFINE_HALF_STEPS = 1
 """A refinement level searches ``-1..1`` of its (halved) steps around the best pose so far: half
@@ -113,19 +113,6 @@ def densify_scan(scan: LidarScan, max_gap_m: float, spacing_m: float) -> np.ndar
     if scan.sensor_offset_xyyaw is not None:
         points = transform_points(np.asarray(scan.sensor_offset_xyyaw, dtype=np.float64), points)
     return points
-
-
-def transform_points(pose_xyyaw: np.ndarray, points_xy: np.ndarray) -> np.ndarray:
-    """Points ``[n, 2]`` given in the frame of ``pose_xyyaw``, in the parent frame.
-
-    Example:
-        >>> transform_points(np.array([1.0, 0.0, np.pi / 2]), np.array([[1.0, 0.0]])).round(6)
-        array([[1., 1.]])
-    """
-    x, y, yaw = (float(v) for v in np.asarray(pose_xyyaw, dtype=np.float64).reshape(3))
-    c, s = math.cos(yaw), math.sin(yaw)
-    points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
-    return points @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
 @numba.njit(cache=True, nogil=True)

@@ -63,6 +63,19 @@ def compose_pose(pose_xyyaw: np.ndarray, delta_xyyaw: np.ndarray) -> np.ndarray:
     return np.array([x + c * dx - s * dy, y + s * dx + c * dy, wrap_angle(yaw + dyaw)])
 
 
+def transform_points(pose_xyyaw: np.ndarray, points_xy: np.ndarray) -> np.ndarray:
+    """Points ``[n, 2]`` given in the frame of ``pose_xyyaw``, in the parent frame.
+
+    Example:
+        >>> transform_points(np.array([1.0, 0.0, np.pi / 2]), np.array([[1.0, 0.0]])).round(6)
+        array([[1., 1.]])
+    """
+    x, y, yaw = (float(v) for v in np.asarray(pose_xyyaw, dtype=np.float64).reshape(3))
+    c, s = math.cos(yaw), math.sin(yaw)
+    points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
+    return points @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+
 def relative_pose(from_xyyaw: np.ndarray, to_xyyaw: np.ndarray) -> np.ndarray:
     """The increment ``delta`` with ``compose_pose(from, delta) == to`` (in the frame of ``from``).
 
