@@ -59,6 +59,10 @@ from rasls.transforms import GraphAugmentation
 
 POLICY_FILE = "policy.pt"
 """The trained actor of a run (:func:`rasls.models.load_policy`)."""
+SEED_STRIDE = 1_000_000_000
+"""Collector seeds are ``seed * SEED_STRIDE + frames`` (frames collected so far): a resumed run
+gets new worker seeds, and runs of different seeds never share one (the stride exceeds the
+frames of any run; at 10 000 frames, seed 0 and seed 1 used to collide)."""
 RECENT_EPISODES = 20
 """Episodes the progress bar's recent success and coverage average over."""
 
@@ -149,10 +153,6 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
     net = model_config(settings.model.preset)
     actor = make_actor(net, num_features, k)
     qvalue = make_qvalue(net, num_features, k)
-    with torch.no_grad():  # materialise lazy parameters, if any
-        td = probe.reset()
-        actor(td.clone())
-        qvalue(td.clone())
     loss = make_masked_sac_loss(
         actor, qvalue, k, gamma=settings.loss.gamma,
         target_entropy=settings.loss.target_entropy,
@@ -216,7 +216,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
             counters.episodes += len(ended)
             recent.extend(ended)
             episodes.extend({"frames": counters.frames, **e} for e in ended)
-            replay.extend(batch.select(*keys).clone())
+            replay.extend(batch.select(*keys))  # the storage copies; compaction makes new keys
             losses = _update(loss, replay, optimisers, target_updater, settings, counters) \
                 if counters.frames >= settings.collector.init_random_frames else {}
             collector.update_policy_weights_()
@@ -283,7 +283,7 @@ def _make_collector(settings: TrainSettings, actor: torch.nn.Module, remaining: 
         # Workers act with the weights of the last update_policy_weights_(), never a mix.
         weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)})
     # Distinct worker seeds that also differ between a run and its resumed continuation.
-    collector.set_seed(settings.seed * 10_000 + counters.frames)
+    collector.set_seed(settings.seed * SEED_STRIDE + counters.frames)
     return collector
 
 
