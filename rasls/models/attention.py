@@ -53,7 +53,43 @@ def _feed_forward(embed_dim: int, multiplier: int) -> nn.Sequential:
     return nn.Sequential(nn.Linear(embed_dim, hidden), nn.ReLU(), nn.Linear(hidden, embed_dim))
 
 
-class NeighbourhoodAttentionLayer(nn.Module):
+class _FoldedAttention(nn.Module):
+    """The projections shared by the encoder and decoder layers, with the key projection folded
+    into the query and the value projection applied after the weighted sum (see
+    :class:`NeighbourhoodAttentionLayer`), and the pre-norm feed-forward residual."""
+
+    def __init__(self, embed_dim: int, num_heads: int, ff_multiplier: int) -> None:
+        super().__init__()
+        self.num_heads = num_heads
+        self.head_dim = embed_dim // num_heads
+        self.query = nn.Linear(embed_dim, embed_dim)
+        self.key = nn.Linear(embed_dim, embed_dim, bias=False)
+        self.value = nn.Linear(embed_dim, embed_dim)
+        self.out = nn.Linear(embed_dim, embed_dim)
+        self.norm_ff = nn.LayerNorm(embed_dim)
+        self.ff = _feed_forward(embed_dim, ff_multiplier)
+
+    def _query_keys(self, y: Tensor) -> Tensor:
+        """``[h, R, d]``: each row's per-head query mapped back through the key projection, so
+        that a score is a product with a normalised input ``y`` (``[R, d]``) directly."""
+        h, hd, d = self.num_heads, self.head_dim, y.shape[-1]
+        q = self.query(y).view(-1, h, hd).transpose(0, 1)  # [h, R, hd]
+        return torch.bmm(q, self.key.weight.view(h, hd, d))
+
+    def _attended(self, mixed: Tensor) -> Tensor:
+        """``[R, d]``: the value projection of per-head weighted input sums ``mixed [R, h, d]``
+        (weights summing to 1, so the bias is added once)."""
+        h, hd, d = self.num_heads, self.head_dim, mixed.shape[-1]
+        w_value = self.value.weight.view(h, hd, d).transpose(1, 2)  # [h, d, hd]
+        attended = torch.bmm(mixed.transpose(0, 1), w_value).transpose(0, 1)  # [R, h, hd]
+        return attended.reshape(-1, d) + self.value.bias
+
+    def _residual(self, x: Tensor, attended: Tensor) -> Tensor:
+        x = x + self.out(attended)
+        return x + self.ff(self.norm_ff(x))
+
+
+class NeighbourhoodAttentionLayer(_FoldedAttention):
     """One pre-norm encoder layer: each node attends to the ``S`` nodes of its slot list.
 
     ``forward(x, slots, slot_bias)`` with ``M = B * N`` rows:
@@ -76,37 +112,24 @@ class NeighbourhoodAttentionLayer(nn.Module):
     """
 
     def __init__(self, embed_dim: int, num_heads: int, ff_multiplier: int) -> None:
-        super().__init__()
-        self.num_heads = num_heads
-        self.head_dim = embed_dim // num_heads
+        super().__init__(embed_dim, num_heads, ff_multiplier)
         self.norm_attn = nn.LayerNorm(embed_dim)
-        self.query = nn.Linear(embed_dim, embed_dim)
-        self.key = nn.Linear(embed_dim, embed_dim, bias=False)
-        self.value = nn.Linear(embed_dim, embed_dim)
-        self.out = nn.Linear(embed_dim, embed_dim)
-        self.norm_ff = nn.LayerNorm(embed_dim)
-        self.ff = _feed_forward(embed_dim, ff_multiplier)
 
     def forward(self, x: Tensor, slots: Tensor, slot_bias: Tensor) -> Tensor:
         b, n, d = x.shape
         m, s = slots.shape
-        h, hd = self.num_heads, self.head_dim
         y = self.norm_attn(x).reshape(m, d)
-        q = self.query(y).view(m, h, hd).transpose(0, 1)  # [h, M, hd]
-        qk = torch.bmm(q, self.key.weight.view(h, hd, d))  # [h, M, d]
+        qk = self._query_keys(y)  # [h, M, d]
         gathered = y.index_select(0, slots.reshape(-1)).view(m, s, d)
         scores = torch.bmm(gathered, qk.permute(1, 2, 0))  # [M, S, h]
-        scores = torch.add(slot_bias, scores.transpose(0, 1), alpha=1.0 / math.sqrt(hd))
+        scores = torch.add(slot_bias, scores.transpose(0, 1),
+                           alpha=1.0 / math.sqrt(self.head_dim))
         weights = torch.softmax(scores, dim=0)  # [S, M, h]; masked slots exactly 0
         mixed = torch.bmm(weights.permute(1, 2, 0), gathered)  # [M, h, d]
-        w_value = self.value.weight.view(h, hd, d).transpose(1, 2)  # [h, d, hd]
-        attended = torch.bmm(mixed.transpose(0, 1), w_value).transpose(0, 1)  # [M, h, hd]
-        attended = attended.reshape(b, n, d) + self.value.bias
-        x = x + self.out(attended)
-        return x + self.ff(self.norm_ff(x))
+        return self._residual(x, self._attended(mixed).view(b, n, d))
 
 
-class DecoderLayer(nn.Module):
+class DecoderLayer(_FoldedAttention):
     """Pre-norm multi-head attention of one query per sample over all active nodes.
 
     ``forward(query, nodes, node_bias)``: ``query`` ``float [B, d]``; ``nodes`` ``float [B, N,
@@ -120,32 +143,18 @@ class DecoderLayer(nn.Module):
     """
 
     def __init__(self, embed_dim: int, num_heads: int, ff_multiplier: int) -> None:
-        super().__init__()
-        self.num_heads = num_heads
-        self.head_dim = embed_dim // num_heads
+        super().__init__(embed_dim, num_heads, ff_multiplier)
         self.norm_query = nn.LayerNorm(embed_dim)
         self.norm_nodes = nn.LayerNorm(embed_dim)
-        self.query = nn.Linear(embed_dim, embed_dim)
-        self.key = nn.Linear(embed_dim, embed_dim, bias=False)
-        self.value = nn.Linear(embed_dim, embed_dim)
-        self.out = nn.Linear(embed_dim, embed_dim)
-        self.norm_ff = nn.LayerNorm(embed_dim)
-        self.ff = _feed_forward(embed_dim, ff_multiplier)
 
     def forward(self, query: Tensor, nodes: Tensor, node_bias: Tensor) -> Tensor:
-        b, _, d = nodes.shape
-        h, hd = self.num_heads, self.head_dim
         y = self.norm_nodes(nodes)
-        q = self.query(self.norm_query(query)).view(b, h, hd).transpose(0, 1)  # [h, B, hd]
-        qk = torch.bmm(q, self.key.weight.view(h, hd, d)).transpose(0, 1)  # [B, h, d]
+        qk = self._query_keys(self.norm_query(query)).transpose(0, 1)  # [B, h, d]
         scores = torch.bmm(y, qk.transpose(1, 2))  # [B, N, h]
-        scores = torch.add(node_bias, scores, alpha=1.0 / math.sqrt(hd))
+        scores = torch.add(node_bias, scores, alpha=1.0 / math.sqrt(self.head_dim))
         weights = torch.softmax(scores, dim=1)  # inactive nodes: exactly 0
         mixed = torch.bmm(weights.transpose(1, 2), y)  # [B, h, d]
-        w_value = self.value.weight.view(h, hd, d).transpose(1, 2)  # [h, d, hd]
-        attended = torch.bmm(mixed.transpose(0, 1), w_value).transpose(0, 1)  # [B, h, hd]
-        query = query + self.out(attended.reshape(b, d) + self.value.bias)
-        return query + self.ff(self.norm_ff(query))
+        return self._residual(query, self._attended(mixed))
 
 
 class GraphBackbone(nn.Module):
