@@ -217,3 +217,17 @@ def test_resume_refuses_a_folder_without_a_run(tmp_path):
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(composed(TINY)))
     with pytest.raises(CheckpointError, match="no checkpoint yet"):
         run({**composed(TINY), "resume": str(tmp_path)}, tmp_path / "unused")
+
+
+def test_greedy_evaluation_visits_every_evaluation_scene():
+    from rasls.env.gym import resolve_scenes
+    from rasls.training.loop import greedy_evaluation
+
+    envs = [rasls.make_env(scene) for scene in resolve_scenes("val")[:2]]
+    try:
+        out = greedy_evaluation(envs, None, episodes=2, max_steps=1, seed=0)
+        assert all(env.base_env.sim is not None for env in envs)  # both were reset and run
+        assert out["eval_length"] == 1.0 and 0.0 < out["eval_coverage"] < 1.0
+    finally:
+        for env in envs:
+            env.close()

@@ -7,7 +7,7 @@ batch_size: 16
 updates_per_batch: 2
 replay_capacity: 20000        # transitions (graph observations only, no raw maps; ~43 KB each)
 eval_every_batches: 8         # greedy evaluation on eval_scenes; 0 disables it
-eval_episodes: 2
+eval_episodes: 4               # episode e on evaluation scene e % scenes (4 validation offices)
 eval_max_decision_steps: 32
 checkpoint_every_batches: 8
 keep_checkpoints: 2

@@ -98,7 +98,7 @@ class OptimSection:
     updates_per_batch: int = 8
     replay_capacity: int = 50_000
     eval_every_batches: int = 8
-    eval_episodes: int = 2
+    eval_episodes: int = 4
     eval_max_decision_steps: int = 32
     checkpoint_every_batches: int = 8
     keep_checkpoints: int = 2

@@ -19,6 +19,7 @@ import json
 import math
 import time
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,7 @@ from torchrl.record.loggers import CSVLogger, Logger
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 import rasls
+from rasls.env.gym import resolve_scenes
 from rasls.losses import make_masked_sac_loss
 from rasls.models import make_actor, make_qvalue, model_config, save_policy
 from rasls.training.checkpoint import (
@@ -99,11 +101,13 @@ def reward_term_means(batch: TensorDictBase) -> dict[str, float]:
     return out
 
 
-def greedy_evaluation(env: EnvBase, actor: torch.nn.Module, episodes: int,
+def greedy_evaluation(envs: Sequence[EnvBase], actor: torch.nn.Module, episodes: int,
                       max_steps: int, seed: int) -> dict[str, float]:
     """Mean final coverage, success rate and decision steps of the greedy policy over
-    ``episodes`` episodes (:func:`rasls.training.compare.greedy_episode`)."""
-    rows = [greedy_episode(env, actor, max_steps, seed + e) for e in range(episodes)]
+    ``episodes`` episodes, episode ``e`` on ``envs[e % len(envs)]`` (one environment per
+    evaluation scene) seeded ``seed + e`` (:func:`rasls.training.compare.greedy_episode`)."""
+    rows = [greedy_episode(envs[e % len(envs)], actor, max_steps, seed + e)
+            for e in range(episodes)]
     return {f"eval_{name}": float(np.mean([r[key] for r in rows]))
             for name, key in (("coverage", "coverage"), ("success", "success"),
                               ("length", "steps"))}
@@ -149,6 +153,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
     probe = make_env_factory(settings, settings.env.train_scenes)()
     num_features = probe.observation_spec["node_features"].shape[-1]
     graph = next(t for t in probe.transform if isinstance(t, GraphAugmentation))
+    probe.close()  # the graph transform outlives it: the replay rebuilds neighbour lists with it
     k = graph.k
     net = model_config(settings.model.preset)
     actor = make_actor(net, num_features, k)
@@ -194,14 +199,11 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
 
     remaining = settings.collector.total_frames - counters.frames
     if remaining <= 0:
-        probe.close()
         return TrainResult(run_dir, counters, history, evaluations, episodes)
     loggers = _make_loggers(settings, run_dir)
     collector = _make_collector(settings, actor, remaining, counters)
-    eval_env = probe if settings.env.eval_scenes == settings.env.train_scenes else \
-        make_env_factory(settings, settings.env.eval_scenes)()
-    if eval_env is not probe:
-        probe.close()
+    eval_envs = [make_env_factory(settings, scene)()
+                 for scene in resolve_scenes(settings.env.eval_scenes)]
     recent: deque[dict[str, float]] = deque(maxlen=RECENT_EPISODES)
     progress = _progress_bar(settings, counters)
     keys = transition_keys()
@@ -230,7 +232,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
                     row[f"episode_{key}"] = float(np.mean([e[key] for e in ended]))
             row["frames_per_s"] = (counters.frames - start_frames) / (time.perf_counter() - start)
             if optim.eval_every_batches and counters.batches % optim.eval_every_batches == 0:
-                evaluation = greedy_evaluation(eval_env, actor, optim.eval_episodes,
+                evaluation = greedy_evaluation(eval_envs, actor, optim.eval_episodes,
                                                optim.eval_max_decision_steps,
                                                settings.seed + counters.batches)
                 evaluation["frames"] = counters.frames
@@ -250,7 +252,8 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
             progress.close()
     _checkpoint(run_dir, modules, counters, config_dict, replay,
                 (history, evaluations, episodes), settings)
-    eval_env.close()
+    for env in eval_envs:
+        env.close()
     save_policy(run_dir / POLICY_FILE, actor, net, num_features, k, settings.env.chain)
     if len(replay):
         (run_dir / "replay_bytes_per_transition.txt").write_text(
