@@ -28,6 +28,7 @@ import numpy as np
 import yaml
 
 from rasls.cli import UsageError, parse_key_values
+from rasls.training.run_files import CONFIG_FILE, HISTORY_FILE
 
 DEFAULTS = {"out": "", "window": 10}
 
@@ -35,8 +36,8 @@ DEFAULTS = {"out": "", "window": 10}
 def find_runs(root: Path) -> list[dict[str, Any]]:
     """The runs under ``root`` (itself included): experiment, seed and logs of each."""
     runs = []
-    for history_file in sorted(Path(root).rglob("history.json")):
-        config_file = history_file.parent / "config.yaml"
+    for history_file in sorted(Path(root).rglob(HISTORY_FILE)):
+        config_file = history_file.parent / CONFIG_FILE
         if not config_file.is_file():
             continue
         config = yaml.safe_load(config_file.read_text())

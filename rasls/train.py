@@ -26,8 +26,8 @@ from rasls.config import ConfigError
 from rasls.training.checkpoint import CheckpointError
 from rasls.training.config import TrainSettings
 from rasls.training.curves import plot_learning_curve, summarise_run
-
-CONFIG_FILE = "config.yaml"
+from rasls.training.loop import train
+from rasls.training.run_files import CONFIG_FILE
 
 # ``hydra.run.dir``: the resumed run's own folder, else a new timestamped one.
 if not OmegaConf.has_resolver("rasls_run_dir"):
@@ -36,8 +36,6 @@ if not OmegaConf.has_resolver("rasls_run_dir"):
 
 def run(config: dict[str, Any], run_dir: Path) -> dict[str, Any]:
     """Train with the resolved ``config`` into ``run_dir``; returns the run's summary."""
-    from rasls.training.loop import train
-
     if config.get("resume"):
         resume_dir = Path(config["resume"])
         saved = resume_dir / CONFIG_FILE

@@ -57,10 +57,9 @@ from rasls.training.replay import (
     make_replay_buffer,
     transition_keys,
 )
+from rasls.training.run_files import HISTORY_FILE, POLICY_FILE
 from rasls.transforms import GraphAugmentation
 
-POLICY_FILE = "policy.pt"
-"""The trained actor of a run (:func:`rasls.models.load_policy`)."""
 SEED_STRIDE = 1_000_000_000
 """Collector seeds are ``seed * SEED_STRIDE + frames`` (frames collected so far): a resumed run
 gets new worker seeds, and runs of different seeds never share one (the stride exceeds the
@@ -323,9 +322,9 @@ def _checkpoint(run_dir: Path, modules: dict[str, Any], counters: Counters,
     saved = {"history": history, "evaluations": evaluations, "episodes": episodes}
     save_checkpoint(run_dir, modules=modules, counters=counters, config=config,
                     replay_buffer=replay, keep=settings.optim.keep_checkpoints, logs=saved)
-    tmp = run_dir / ".history.json.tmp"
+    tmp = run_dir / f".{HISTORY_FILE}.tmp"
     tmp.write_text(json.dumps({**saved, "counters": asdict(counters)}))
-    tmp.replace(run_dir / "history.json")
+    tmp.replace(run_dir / HISTORY_FILE)
 
 
 def _progress_bar(settings: TrainSettings, counters: Counters) -> Any:
