@@ -118,9 +118,13 @@ def bytes_per_transition(buffer: TensorDictReplayBuffer) -> float:
 
 def save_replay(buffer: TensorDictReplayBuffer, path: Path) -> None:
     """Write the filled part of the buffer's storage (already compact) and its writer's cursor;
-    ``dumps`` would write the whole preallocated capacity."""
+    ``dumps`` would write the whole preallocated capacity.
+
+    ``storage[:stored]`` is a view of the preallocated tensors, and ``torch.save`` writes a
+    view's whole underlying storage: the clone makes the file grow with the fill, not the
+    capacity."""
     stored = len(buffer)
-    data = buffer.storage[:stored] if stored else None
+    data = buffer.storage[:stored].clone() if stored else None
     torch.save({"len": stored, "data": data, "writer": buffer.writer.state_dict()}, path)
 
 
