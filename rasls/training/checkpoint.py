@@ -4,14 +4,17 @@ A run folder holds ``checkpoints/<frames>/`` folders, each with ``state.pt`` (ne
 optimisers, temperature, counters, RNG states, the resolved config, the logs so far) and
 ``replay.pt`` (the filled part of the replay buffer), and a ``checkpoints/latest`` file naming
 the newest complete one. A checkpoint is first written under a temporary name and renamed into
-place, and ``latest`` is replaced atomically after it, so a run killed at any moment leaves the
-previous checkpoint intact.
+place, and ``latest`` is replaced atomically after it; the folder ``latest`` names is never
+removed before ``latest`` names another (a checkpoint rewritten at the same frame count goes to
+``<frames>-1`` and the old one is removed afterwards), so a run killed at any moment leaves a
+complete checkpoint that ``latest`` names.
 """
 
 from __future__ import annotations
 
 import os
 import random
+import re
 import shutil
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -27,6 +30,8 @@ CHECKPOINTS = "checkpoints"
 LATEST = "latest"
 STATE = "state.pt"
 REPLAY = "replay.pt"
+FOLDER = re.compile(r"(\d+)(?:-(\d+))?")
+"""A checkpoint folder's name: ``<frames>`` or, rewritten at the same frame count, ``<frames>-1``."""
 
 
 class CheckpointError(ValueError):
@@ -71,16 +76,39 @@ def save_checkpoint(run_dir: Path, *, modules: dict[str, Any], counters: Counter
              "modules": {name: module.state_dict() for name, module in modules.items()}}
     torch.save(state, tmp / STATE)
     save_replay(replay_buffer, tmp / REPLAY)
-    if final.exists():
+    named = _named_by_latest(root)
+    if final.name == named:  # a rewrite: keep the one latest names until latest moves
+        final = root / f"{final.name}-1"
+    if final.exists():  # named by nothing: what a killed write left
         shutil.rmtree(final)
     os.replace(tmp, final)
     pointer = root / f".{LATEST}.tmp"
     pointer.write_text(final.name + "\n")
     os.replace(pointer, root / LATEST)
-    done = sorted(p for p in root.iterdir() if p.is_dir() and not p.name.startswith("."))
-    for old in done[:-keep]:
-        shutil.rmtree(old)
+    _prune(root, final, keep)
     return final
+
+
+def _named_by_latest(root: Path) -> str | None:
+    pointer = root / LATEST
+    return pointer.read_text().strip() if pointer.is_file() else None
+
+
+def _frames_of(folder: Path) -> int | None:
+    match = FOLDER.fullmatch(folder.name)
+    return int(match.group(1)) if match else None
+
+
+def _prune(root: Path, newest: Path, keep: int) -> None:
+    """Delete the checkpoints at or past ``newest``'s frame count (superseded: a rewrite, or
+    the later checkpoints of a run resumed from an earlier one) and all but the newest
+    ``keep`` of the others, ``newest`` included."""
+    frames = _frames_of(newest)
+    folders = sorted((f, p) for p in root.iterdir()
+                     if p.is_dir() and p != newest and (f := _frames_of(p)) is not None)
+    older = [p for f, p in folders if f < frames]
+    for old in [p for f, p in folders if f >= frames] + older[:max(0, len(older) - keep + 1)]:
+        shutil.rmtree(old)
 
 
 def latest_checkpoint(run_dir: Path) -> Path:
