@@ -2,7 +2,10 @@
 actor_lr: 3.0e-4
 value_lr: 3.0e-4
 alpha_lr: 3.0e-4
-grad_clip_norm: 10.0
+grad_clip_norm:               # largest gradient L2 norm, each network on its own; 0 or null: none
+  actor: 10.0
+  value: 10.0
+  alpha: 10.0
 batch_size: 16
 updates_per_batch: 2
 replay_capacity: 20000        # transitions (graph observations only, no raw maps; ~43 KB each)

@@ -7,8 +7,11 @@ The ``env.world`` and ``env.chain`` mappings are checked by building the world a
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
+
+import torch
 
 from rasls.config import (
     ConfigError,
@@ -93,7 +96,10 @@ class OptimSection:
     actor_lr: float = 3e-4
     value_lr: float = 3e-4
     alpha_lr: float = 3e-4
-    grad_clip_norm: float = 10.0
+    grad_clip_norm: Any = 10.0
+    """Largest gradient L2 norm, per network (each optimiser's own parameters, clipped on its
+    own): one number for every network, or a mapping of :attr:`NETWORKS` to numbers; 0 or
+    null: no clip."""
     batch_size: int = 64
     updates_per_batch: int = 8
     replay_capacity: int = 50_000
@@ -103,11 +109,33 @@ class OptimSection:
     checkpoint_every_batches: int = 8
     keep_checkpoints: int = 2
 
+    NETWORKS = ("actor", "value", "alpha")
+    """The optimisers of :func:`rasls.training.loop.make_optimisers`, one clip norm each."""
+
     def __post_init__(self) -> None:
-        require_positive(self, "actor_lr", "value_lr", "alpha_lr", "grad_clip_norm")
+        require_positive(self, "actor_lr", "value_lr", "alpha_lr")
+        clip = self.grad_clip_norm
+        if isinstance(clip, dict):
+            unknown = sorted(set(clip) - set(self.NETWORKS))
+            require(not unknown, "OptimSection", "grad_clip_norm",
+                    f"unknown network(s) {unknown}; known: {list(self.NETWORKS)}", clip)
+        for name, norm in self.clip_norms().items():
+            require(norm is None or (is_finite_number(norm) and norm > 0), "OptimSection",
+                    f"grad_clip_norm.{name}", "must be a finite number >= 0 or null", norm)
         require_int(self, 1, "batch_size", "replay_capacity", "eval_episodes",
                      "eval_max_decision_steps", "checkpoint_every_batches", "keep_checkpoints")
         require_int(self, 0, "updates_per_batch", "eval_every_batches")
+
+
+    def clip_norms(self) -> dict[str, float | None]:
+        """The gradient clip norm of each of :attr:`NETWORKS`; ``None``: no clip."""
+        clip = self.grad_clip_norm
+        norms = clip if isinstance(clip, dict) else dict.fromkeys(self.NETWORKS, clip)
+        out: dict[str, float | None] = {}
+        for name in self.NETWORKS:
+            norm = norms.get(name)
+            out[name] = None if norm is None or norm == 0 else norm
+        return out
 
 
 @dataclass(frozen=True)
@@ -125,6 +153,17 @@ SECTIONS = {"env": EnvSection, "model": ModelSection, "loss": LossSection,
             "collector": CollectorSection, "optim": OptimSection, "logger": LoggerSection}
 
 
+DEVICE = re.compile(r"cpu|auto|cuda(:\d+)?")
+"""The values of ``device``."""
+
+
+def resolve_device(name: str) -> torch.device:
+    """The torch device of a ``device`` setting: ``auto`` takes the GPU when there is one."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
 @dataclass(frozen=True)
 class TrainSettings:
     """Everything ``python -m rasls.train`` reads."""
@@ -132,6 +171,8 @@ class TrainSettings:
     experiment_name: str = "default"
     seed: int = 0
     device: str = "cpu"
+    """Where the networks, the loss and the updates run: ``cpu``, ``cuda``, ``cuda:N`` or
+    ``auto`` (:func:`resolve_device`); the collector workers act on CPU copies."""
     out_root: str = "runs"
     resume: str | None = None
     threads: int = 1
@@ -145,8 +186,8 @@ class TrainSettings:
     def __post_init__(self) -> None:
         require_int(self, 0, "seed")
         require_int(self, 1, "threads")
-        require(self.device == "cpu" or self.device.startswith("cuda"), "", "device",
-                "must be cpu or cuda[:n]", self.device)
+        require(isinstance(self.device, str) and DEVICE.fullmatch(self.device) is not None,
+                "TrainSettings", "device", "must be cpu, cuda, cuda:N or auto", self.device)
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> TrainSettings:

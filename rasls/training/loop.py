@@ -7,19 +7,28 @@ builds it from the Hydra config. The loop reads top to bottom like the algorithm
     for batch in collector:                      # frames from the worker processes
         replay.extend(compact(batch))
         for _ in range(updates_per_batch):       # once past the random warm-up
-            loss = sac(replay.sample()); step the optimisers; soft-update the targets
-        collector.update_policy_weights_()
+            loss = sac(replay.sample().to(device))
+            clip each network's gradients on its own; step the optimisers; soft-update
+        copy the learner's actor weights into the CPU policy; collector.update_policy_weights_()
         log; evaluate every few batches; checkpoint every few batches
+
+Devices: the networks, the loss, the optimisers and the updates live on ``settings.device``
+(``auto``: the GPU when there is one). The replay storage stays on the CPU (its compression
+transform rebuilds neighbour lists with numpy on sampling) and each sampled batch is moved to
+the device. The collector workers, the greedy evaluation and the saved policy use a CPU copy of
+the actor (``policy``), which receives the learner's actor weights after every update round;
+the code path is the same on a CPU-only machine.
 """
 
 from __future__ import annotations
 
+import copy
 import functools
 import json
 import math
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -27,7 +36,7 @@ from typing import Any
 import numpy as np
 import torch
 import torch.multiprocessing as mp
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from torchrl.collectors import MultiSyncCollector
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType
@@ -50,7 +59,7 @@ from rasls.training.checkpoint import (
     set_rng_state,
 )
 from rasls.training.compare import greedy_episode
-from rasls.training.config import TrainSettings
+from rasls.training.config import OptimSection, TrainSettings, resolve_device
 from rasls.training.replay import (
     bytes_per_transition,
     load_replay,
@@ -64,6 +73,8 @@ SEED_STRIDE = 1_000_000_000
 """Collector seeds are ``seed * SEED_STRIDE + frames`` (frames collected so far): a resumed run
 gets new worker seeds, and runs of different seeds never share one (the stride exceeds the
 frames of any run; at 10 000 frames, seed 0 and seed 1 used to collide)."""
+LOG_DIR = "logs"
+"""The CSV logger's folder in a run folder (``logs/scalars/<name>.csv``: ``step,value`` rows)."""
 RECENT_EPISODES = 20
 """Episodes the progress bar's recent success and coverage average over."""
 
@@ -100,6 +111,105 @@ def reward_term_means(batch: TensorDictBase) -> dict[str, float]:
     return out
 
 
+class EpisodeTermSums:
+    """Per-episode sums over decision steps of every reward term ``("next", "reward_terms",
+    <name>)``: one running sum per worker (the first dimension of a collected ``[workers,
+    frames]`` batch, before it is flattened), carried across batches and reset when the
+    worker's episode ends."""
+
+    def __init__(self) -> None:
+        self.sums: dict[str, torch.Tensor] = {}
+
+    def update(self, batch: TensorDictBase) -> list[dict[str, float]]:
+        """Add a ``[workers, frames]`` batch; one row (term -> sum) per episode that ended in
+        it, in step order."""
+        terms = batch["next"].get("reward_terms", None)
+        if terms is None:
+            return []
+        workers, frames = batch.shape
+        done = batch["next", "done"].reshape(workers, frames)
+        values = {name: value.reshape(workers, frames).to(torch.float64)
+                  for name, value in terms.items()}
+        for name in values:
+            self.sums.setdefault(name, torch.zeros(workers, dtype=torch.float64))
+        ended: list[dict[str, float]] = []
+        for t in range(frames):
+            for name, value in values.items():
+                self.sums[name] += value[:, t]
+            for worker in done[:, t].nonzero().flatten().tolist():
+                ended.append({name: float(self.sums[name][worker]) for name in values})
+                for name in values:
+                    self.sums[name][worker] = 0.0
+        return ended
+
+    @staticmethod
+    def summary(ended: Sequence[dict[str, float]]) -> dict[str, float]:
+        """``episode_reward_<name>_mean`` and ``_std`` (population) across ``ended``."""
+        out: dict[str, float] = {}
+        for name in ended[0] if ended else ():
+            sums = np.array([episode[name] for episode in ended])
+            out[f"episode_reward_{name}_mean"] = float(sums.mean())
+            out[f"episode_reward_{name}_std"] = float(sums.std())
+        return out
+
+
+def make_optimisers(loss: Any, optim: OptimSection) -> dict[str, torch.optim.Optimizer]:
+    """One Adam optimiser per network of the SAC ``loss``, keyed by
+    :attr:`OptimSection.NETWORKS` (the keys of its per-network gradient clip norms)."""
+    return {
+        "actor": torch.optim.Adam(loss.actor_network_params.values(True, True),
+                                  lr=optim.actor_lr),
+        "value": torch.optim.Adam(loss.qvalue_network_params.values(True, True),
+                                  lr=optim.value_lr),
+        "alpha": torch.optim.Adam([loss.log_alpha], lr=optim.alpha_lr),
+    }
+
+
+def clip_gradients(optimisers: Mapping[str, torch.optim.Optimizer],
+                   max_norms: Mapping[str, float | None]) -> dict[str, float]:
+    """Clip each optimiser's gradients to its own largest L2 norm (``None``: no clip); returns
+    each one's gradient norm before clipping."""
+    norms: dict[str, float] = {}
+    for name, optimiser in optimisers.items():
+        params = [p for group in optimiser.param_groups for p in group["params"]
+                  if p.grad is not None]
+        max_norm = max_norms[name]
+        if max_norm is None:
+            norm = torch.nn.utils.get_total_norm([p.grad for p in params])
+        else:
+            norm = torch.nn.utils.clip_grad_norm_(params, max_norm)
+        norms[name] = float(norm)
+    return norms
+
+
+def copy_actor_weights(loss: Any, policy: torch.nn.Module) -> None:
+    """Copy the learner's actor weights (on any device) into the CPU ``policy`` in place, so
+    that the collector's weight sync and the evaluation see them."""
+    TensorDict.from_module(policy).data.update_(loss.actor_network_params.data)
+
+
+def truncate_scalar_logs(log_dir: Path, frames: int) -> None:
+    """Drop the rows of every ``scalars/*.csv`` of a CSV logger's ``log_dir`` logged after
+    ``frames`` (a resumed run logs those steps again)."""
+    for path in sorted((Path(log_dir) / "scalars").glob("*.csv")):
+        lines = path.read_text().splitlines(keepends=True)
+        kept = [line for line in lines if _logged_step(line) is not None
+                and _logged_step(line) <= frames]
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text("".join(kept))
+        tmp.replace(path)
+
+
+def _logged_step(line: str) -> int | None:
+    """The step of a CSV log row ``step,value\n``; ``None`` for a torn (unterminated) row."""
+    if not line.endswith("\n"):
+        return None
+    try:
+        return int(line.split(",")[0])
+    except ValueError:
+        return None
+
+
 def greedy_evaluation(envs: Sequence[EnvBase], actor: torch.nn.Module, episodes: int,
                       max_steps: int, seed: int) -> dict[str, float]:
     """Mean final coverage, success rate and decision steps of the greedy policy over
@@ -124,7 +234,7 @@ class TrainResult:
 
 
 def _make_loggers(settings: TrainSettings, run_dir: Path) -> list[Logger]:
-    loggers: list[Logger] = [CSVLogger(exp_name="logs", log_dir=str(run_dir))]
+    loggers: list[Logger] = [CSVLogger(exp_name=LOG_DIR, log_dir=str(run_dir))]
     if settings.logger.tensorboard in ("auto", True):
         try:
             from torchrl.record.loggers import TensorboardLogger
@@ -142,11 +252,14 @@ def _log(loggers: list[Logger], values: dict[str, float], step: int) -> None:
             logger.log_scalar(name, value, step=step)
 
 
-def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -> TrainResult:
+def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
+          on_resume: Callable[[Path, Counters], None] | None = None) -> TrainResult:
     """Train from scratch into ``run_dir``, or continue the run there when it holds a checkpoint
-    and ``settings.resume`` names it."""
+    and ``settings.resume`` names it; ``on_resume(checkpoint folder, counters)`` runs once the
+    checkpoint is restored, before anything is written."""
     torch.set_num_threads(settings.threads)
     torch.manual_seed(settings.seed)
+    device = resolve_device(settings.device)
 
     success_coverage = settings.env.world_config().episode.success_coverage
     probe = make_env_factory(settings, settings.env.train_scenes)()
@@ -156,28 +269,23 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
     k = graph.k
     net = model_config(settings.model.preset)
     actor = make_actor(net, num_features, k)
+    policy = copy.deepcopy(actor)  # the CPU copy the workers, the evaluation and the file use
     qvalue = make_qvalue(net, num_features, k)
     loss = make_masked_sac_loss(
         actor, qvalue, k, gamma=settings.loss.gamma,
         target_entropy=settings.loss.target_entropy,
         target_entropy_weight=settings.loss.target_entropy_weight,
         alpha_init=settings.loss.alpha_init,
-        deactivate_vmap=True)  # a loop over the twin Q nets: ~1.6x faster here than vmap
+        deactivate_vmap=True).to(device)  # a loop over the twin Q nets: ~1.6x faster than vmap
     target_updater = SoftUpdate(loss, tau=settings.loss.target_update_tau)
     optim = settings.optim
-    optimisers = {
-        "actor_optim": torch.optim.Adam(loss.actor_network_params.values(True, True),
-                                        lr=optim.actor_lr),
-        "value_optim": torch.optim.Adam(loss.qvalue_network_params.values(True, True),
-                                        lr=optim.value_lr),
-        "alpha_optim": torch.optim.Adam([loss.log_alpha], lr=optim.alpha_lr),
-    }
+    optimisers = make_optimisers(loss, optim)
     replay = make_replay_buffer(graph, optim.replay_capacity, optim.batch_size)
     counters = Counters()
     history: list[dict[str, float]] = []
     evaluations: list[dict[str, float]] = []
     episodes: list[dict[str, float]] = []
-    modules = {"loss": loss, **optimisers}
+    modules = {"loss": loss, **{f"{name}_optim": o for name, o in optimisers.items()}}
 
     if settings.resume is not None:
         folder = latest_checkpoint(Path(settings.resume))
@@ -195,22 +303,29 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
         history = logs.get("history", [])
         evaluations = logs.get("evaluations", [])
         episodes = logs.get("episodes", [])
+        if on_resume is not None:
+            on_resume(folder, counters)
+        truncate_scalar_logs(run_dir / LOG_DIR, counters.frames)  # steps past it come again
+    copy_actor_weights(loss, policy)
 
     remaining = settings.collector.total_frames - counters.frames
     if remaining <= 0:
         return TrainResult(run_dir, counters, history, evaluations, episodes)
     loggers = _make_loggers(settings, run_dir)
     weight_sync = SharedMemWeightSyncScheme(atomic=True)
-    collector = _make_collector(settings, actor, remaining, counters, weight_sync)
+    collector = _make_collector(settings, policy, remaining, counters, weight_sync)
     eval_envs = [make_env_factory(settings, scene)()
                  for scene in resolve_scenes(settings.env.eval_scenes)]
     recent: deque[dict[str, float]] = deque(maxlen=RECENT_EPISODES)
+    term_sums = EpisodeTermSums()
+    saved_at: int | None = None  # frames of the last checkpoint this run wrote
     progress = _progress_bar(settings, counters)
     keys = transition_keys()
     start = time.perf_counter()
     start_frames = counters.frames
     try:
         for batch in collector:
+            ended_terms = term_sums.update(batch)  # [workers, frames]: sums per worker
             batch = batch.reshape(-1)
             counters.frames += batch.numel()
             counters.batches += 1
@@ -219,8 +334,10 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
             recent.extend(ended)
             episodes.extend({"frames": counters.frames, **e} for e in ended)
             replay.extend(batch.select(*keys))  # the storage copies; compaction makes new keys
-            losses = _update(loss, replay, optimisers, target_updater, settings, counters) \
+            losses = _update(loss, replay, optimisers, target_updater, settings, counters,
+                             device) \
                 if counters.frames >= settings.collector.init_random_frames else {}
+            copy_actor_weights(loss, policy)
             collector.update_policy_weights_()
 
             row: dict[str, float] = {"frames": counters.frames, "episodes": counters.episodes,
@@ -230,9 +347,10 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
             if ended:
                 for key in ended[0]:
                     row[f"episode_{key}"] = float(np.mean([e[key] for e in ended]))
+            row.update(EpisodeTermSums.summary(ended_terms))
             row["frames_per_s"] = (counters.frames - start_frames) / (time.perf_counter() - start)
             if optim.eval_every_batches and counters.batches % optim.eval_every_batches == 0:
-                evaluation = greedy_evaluation(eval_envs, actor, optim.eval_episodes,
+                evaluation = greedy_evaluation(eval_envs, policy, optim.eval_episodes,
                                                optim.eval_max_decision_steps,
                                                settings.seed + counters.batches)
                 evaluation["frames"] = counters.frames
@@ -246,16 +364,18 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any]) -
             if counters.batches % optim.checkpoint_every_batches == 0:
                 _checkpoint(run_dir, modules, counters, config_dict, replay,
                             (history, evaluations, episodes), settings)
+                saved_at = counters.frames
     finally:
         collector.shutdown()
         weight_sync.shutdown()  # now, not in __del__: a shutdown during garbage collection can hang
         if progress is not None:
             progress.close()
-    _checkpoint(run_dir, modules, counters, config_dict, replay,
-                (history, evaluations, episodes), settings)
+    if saved_at != counters.frames:  # the last periodic checkpoint may already be the final one
+        _checkpoint(run_dir, modules, counters, config_dict, replay,
+                    (history, evaluations, episodes), settings)
     for env in eval_envs:
         env.close()
-    save_policy(run_dir / POLICY_FILE, actor, net, num_features, k, settings.env.chain,
+    save_policy(run_dir / POLICY_FILE, policy, net, num_features, k, settings.env.chain,
                 settings.env.world)
     if len(replay):
         (run_dir / "replay_bytes_per_transition.txt").write_text(
@@ -272,7 +392,7 @@ def _check_compatible(saved: dict[str, Any], current: dict[str, Any], where: Pat
                 f"this run asks for {current.get(section)!r}; resume with the saved config")
 
 
-def _make_collector(settings: TrainSettings, actor: torch.nn.Module, remaining: int,
+def _make_collector(settings: TrainSettings, policy: torch.nn.Module, remaining: int,
                     counters: Counters,
                     weight_sync: SharedMemWeightSyncScheme) -> MultiSyncCollector:
     c = settings.collector
@@ -282,7 +402,7 @@ def _make_collector(settings: TrainSettings, actor: torch.nn.Module, remaining: 
     total = math.ceil(remaining / frames_per_batch) * frames_per_batch
     collector = MultiSyncCollector(
         [make_env_factory(settings, settings.env.train_scenes)] * c.workers,
-        policy=actor, frames_per_batch=frames_per_batch, total_frames=total,
+        policy=policy, frames_per_batch=frames_per_batch, total_frames=total,
         init_random_frames=max(0, c.init_random_frames - counters.frames),
         exploration_type=ExplorationType.RANDOM, num_threads=settings.threads,
         num_sub_threads=1, cat_results="stack",
@@ -294,21 +414,21 @@ def _make_collector(settings: TrainSettings, actor: torch.nn.Module, remaining: 
 
 
 def _update(loss: Any, replay: Any, optimisers: dict[str, torch.optim.Optimizer],
-            target_updater: SoftUpdate, settings: TrainSettings,
-            counters: Counters) -> dict[str, float]:
-    """``updates_per_batch`` SAC updates; the mean of each logged loss value."""
+            target_updater: SoftUpdate, settings: TrainSettings, counters: Counters,
+            device: torch.device) -> dict[str, float]:
+    """``updates_per_batch`` SAC updates on ``device``, each network's gradients clipped on
+    their own; the mean of each logged loss value and gradient norm (before clipping)."""
     sums: dict[str, float] = {}
     n = settings.optim.updates_per_batch
-    params = [p for optimiser in optimisers.values() for group in optimiser.param_groups
-              for p in group["params"]]
+    max_norms = settings.optim.clip_norms()
     for _ in range(n):
-        sample = replay.sample()
+        sample = replay.sample().to(device, non_blocking=True)
         out = loss(sample)
         total = out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]
         for optimiser in optimisers.values():
             optimiser.zero_grad()
         total.backward()
-        torch.nn.utils.clip_grad_norm_(params, settings.optim.grad_clip_norm)
+        norms = clip_gradients(optimisers, max_norms)
         for optimiser in optimisers.values():
             optimiser.step()
         target_updater.step()
@@ -316,6 +436,8 @@ def _update(loss: Any, replay: Any, optimisers: dict[str, torch.optim.Optimizer]
         for key in ("loss_actor", "loss_qvalue", "loss_alpha", "alpha", "entropy"):
             if key in out:
                 sums[key] = sums.get(key, 0.0) + float(out[key].detach().mean())
+        for name, norm in norms.items():
+            sums[f"grad_norm_{name}"] = sums.get(f"grad_norm_{name}", 0.0) + norm
     return {key: value / n for key, value in sums.items()} if n else {}
 
 
