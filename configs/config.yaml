@@ -13,21 +13,27 @@ defaults:
   - _self_
 
 seed: 0
+# Learner device: cpu | cuda | cuda:N | auto (a GPU when there is one); workers act on CPU.
 device: cpu
 # Output folder: runs/<experiment>/<timestamp>/ under out_root (relative to the launch folder).
 out_root: runs
-# A run folder to continue from its last checkpoint (same counters, same config).
+# A run folder to continue from its last checkpoint (same counters, its saved config; overrides
+# of total frames, logging, evaluation and checkpoint cadence, device and threads are applied
+# and recorded in resumes.yaml, others refused).
 resume: null
 # Torch threads of the training process (the collector workers use one each).
 threads: 1
 
 hydra:
-  # A resumed run continues in its own folder; rasls.train saves the resolved config itself.
+  # rasls.train creates the run folder itself once the config is valid (a refused config
+  # leaves none): <out_root>/<experiment>/<timestamp>/, in a sweep <sweep dir>/<experiment>_seed
+  # <seed>/; a resumed run continues in its own folder. Hydra's job folder is therefore the
+  # launch folder (the sweep folder in a sweep), and rasls.train saves the resolved config.
   output_subdir: null
   run:
-    dir: ${rasls_run_dir:${resume},${out_root}/${experiment_name}/${now:%Y%m%d-%H%M%S}}
+    dir: .
   sweep:
     dir: ${out_root}/sweeps/${now:%Y%m%d-%H%M%S}
-    subdir: ${experiment_name}_seed${seed}
+    subdir: .
   job:
     chdir: false

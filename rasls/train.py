@@ -4,52 +4,153 @@
     python -m rasls.train experiment=rasls seed=1           # the full method
     python -m rasls.train -m experiment=rasls,no_semantics seed=0,1,2   # an ablation sweep
     python -m rasls.train resume=runs/rasls/20261213-101500  # continue a killed run
+    python -m rasls.train resume=runs/rasls/20261213-101500 collector.total_frames=8192  # extend
 
-A run writes ``runs/<experiment>/<timestamp>/``: ``config.yaml`` (the resolved config),
+A run writes ``runs/<experiment>/<timestamp>/`` (in a sweep ``<sweep folder>/<experiment>_seed
+<seed>/``), created only once the config is valid: ``config.yaml`` (the resolved config),
 ``logs/`` (CSV, and TensorBoard when installed), ``checkpoints/``, ``history.json``,
 ``learning_curve.png`` and ``summary.json``, and prints the summary.
+
+``resume=`` continues from the run's saved config. Overrides given with it that equal the saved
+values change nothing; those of :data:`SAFE_ON_RESUME` (extending ``collector.total_frames``,
+logging, evaluation and checkpoint cadence, ``device``, ``threads``) are applied, written into
+``config.yaml`` and recorded in ``resumes.yaml`` (one entry per resume); any other is refused
+with a message naming it (exit code 2).
 """
 
 from __future__ import annotations
 
+import copy
+import functools
 import json
 import sys
+import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import hydra
 import yaml
 from hydra.core.hydra_config import HydraConfig
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from rasls.config import ConfigError
-from rasls.training.checkpoint import CheckpointError
+from rasls.training.checkpoint import CheckpointError, Counters
 from rasls.training.config import TrainSettings
 from rasls.training.curves import plot_learning_curve, summarise_run
 from rasls.training.loop import train
-from rasls.training.run_files import CONFIG_FILE
+from rasls.training.run_files import CONFIG_FILE, RESUMES_FILE
 
-# ``hydra.run.dir``: the resumed run's own folder, else a new timestamped one.
-if not OmegaConf.has_resolver("rasls_run_dir"):
-    OmegaConf.register_new_resolver("rasls_run_dir", lambda resume, fresh: resume or fresh)
+RUN_STAMP = "%Y%m%d-%H%M%S"
+"""``time.strftime`` format of a new run folder's name."""
+SAFE_ON_RESUME = ("collector.total_frames", "collector.start_method", "device", "threads",
+                  "logger.", "optim.eval_every_batches", "optim.eval_episodes",
+                  "optim.eval_max_decision_steps", "optim.checkpoint_every_batches",
+                  "optim.keep_checkpoints")
+"""Keys (or, ending in ``.``, groups of keys) that a resumed run may change."""
+_ABSENT = object()
 
 
-def run(config: dict[str, Any], run_dir: Path) -> dict[str, Any]:
-    """Train with the resolved ``config`` into ``run_dir``; returns the run's summary."""
+def _lookup(config: dict[str, Any], key: str) -> Any:
+    """The value at the dotted ``key`` of a nested mapping, or ``_ABSENT``."""
+    node: Any = config
+    for part in key.replace("/", ".").split("."):
+        if not isinstance(node, dict) or part not in node:
+            return _ABSENT
+        node = node[part]
+    return node
+
+
+def _assign(config: dict[str, Any], key: str, value: Any) -> None:
+    *parents, last = key.split(".")
+    node = config
+    for part in parents:
+        node = node.setdefault(part, {})
+    node[last] = value
+
+
+def _safe_on_resume(key: str) -> bool:
+    return any(key == safe or (safe.endswith(".") and key.startswith(safe))
+               for safe in SAFE_ON_RESUME)
+
+
+def resume_config(saved: dict[str, Any], composed: dict[str, Any], overrides: Sequence[str]
+                  ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The saved config of a resumed run with the command line's ``overrides`` applied, and the
+    applied ones (key -> value). ``composed`` is the config Hydra composed with them; an
+    override whose value equals the saved one is a no-op; one that changes a key outside
+    :data:`SAFE_ON_RESUME`, or a config group (``experiment=...``), raises ConfigError."""
+    applied: dict[str, Any] = {}
+    refused: list[str] = []
+    for override in OverridesParser.create().parse_overrides(list(overrides)):
+        key = override.key_or_group
+        if key == "resume" or key.split(".")[0].split("/")[0] == "hydra":
+            continue
+        asked, before = _lookup(composed, key), _lookup(saved, key)
+        if asked is not _ABSENT and asked == before:
+            continue
+        if asked is not _ABSENT and not override.is_delete() and _safe_on_resume(key):
+            applied[key] = asked
+        else:
+            refused.append(f"{key} (saved {None if before is _ABSENT else before!r}, "
+                           f"asked {override.input_line!r})")
+    if refused:
+        raise ConfigError(f"resume: cannot change {', '.join(refused)} when resuming a run; "
+                          f"a resumed run may change only {list(SAFE_ON_RESUME)}")
+    config = copy.deepcopy(saved)
+    for key, value in applied.items():
+        _assign(config, key, value)
+    return config, applied
+
+
+def _write_yaml(path: Path, value: Any) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(yaml.safe_dump(value, sort_keys=False))
+    tmp.replace(path)
+
+
+def _record_resume(run_dir: Path, config: dict[str, Any], applied: dict[str, Any],
+                   folder: Path, counters: Counters) -> None:
+    """Say what was resumed; write the applied overrides into the run folder."""
+    print(f"rasls.train: resumed {run_dir} from checkpoint {folder.name}: {counters.frames} "
+          f"frames, {counters.episodes} episodes, {counters.batches} batches, "
+          f"{counters.updates} updates", file=sys.stderr)
+    if applied:
+        _write_yaml(run_dir / CONFIG_FILE, {**config, "resume": None})
+    path = run_dir / RESUMES_FILE
+    resumes = (yaml.safe_load(path.read_text()) or []) if path.is_file() else []
+    resumes.append({"time": time.strftime("%Y-%m-%dT%H:%M:%S"), "checkpoint": folder.name,
+                    "frames": counters.frames, "episodes": counters.episodes,
+                    "overrides": applied})
+    _write_yaml(path, resumes)
+
+
+def run(config: dict[str, Any], run_dir: Path, overrides: Sequence[str] = ()
+        ) -> dict[str, Any]:
+    """Train with the resolved ``config`` into ``run_dir`` (created once the config is valid);
+    returns the run's summary. With ``resume``, ``overrides`` (the command line's) are checked
+    against the saved config (:func:`resume_config`)."""
+    on_resume = None
     if config.get("resume"):
         resume_dir = Path(config["resume"])
         saved = resume_dir / CONFIG_FILE
         if not saved.is_file():
             raise CheckpointError(f"resume={resume_dir}: no {CONFIG_FILE} there (not a run "
                                   f"folder of rasls.train)")
-        config = {**yaml.safe_load(saved.read_text()), "resume": str(resume_dir)}
+        effective, applied = resume_config(yaml.safe_load(saved.read_text()), config, overrides)
+        config = {**effective, "resume": str(resume_dir)}
         run_dir = resume_dir
+        on_resume = functools.partial(_record_resume, run_dir,
+                                      {k: v for k, v in config.items() if k != "resume"},
+                                      applied)
     settings = TrainSettings.from_dict(config)
     run_dir.mkdir(parents=True, exist_ok=True)
     if settings.resume is None:
-        (run_dir / CONFIG_FILE).write_text(yaml.safe_dump({**config, "resume": None},
-                                                          sort_keys=False))
-    result = train(settings, run_dir, {k: v for k, v in config.items() if k != "resume"})
+        _write_yaml(run_dir / CONFIG_FILE, {**config, "resume": None})
+    result = train(settings, run_dir, {k: v for k, v in config.items() if k != "resume"},
+                   on_resume=on_resume)
     summary = summarise_run(result)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     plot_learning_curve(result.history, result.evaluations, run_dir / "learning_curve.png",
@@ -57,13 +158,22 @@ def run(config: dict[str, Any], run_dir: Path) -> dict[str, Any]:
     return summary
 
 
+def new_run_dir(config: dict[str, Any]) -> Path:
+    """The folder of a new run (not created): ``<out_root>/<experiment>/<timestamp>``, or in a
+    sweep (``-m``) ``<Hydra's sweep folder>/<experiment>_seed<seed>``."""
+    hydra_config = HydraConfig.get()
+    name = str(config.get("experiment_name"))
+    if hydra_config.mode == RunMode.MULTIRUN:
+        return Path(hydra_config.sweep.dir) / f"{name}_seed{config.get('seed')}"
+    return Path(str(config.get("out_root"))) / name / time.strftime(RUN_STAMP)
+
+
 @hydra.main(version_base="1.3", config_path="pkg://rasls.configs", config_name="config")
 def main(cfg: DictConfig) -> None:
     config = OmegaConf.to_container(cfg, resolve=True)
     assert isinstance(config, dict)
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
-        summary = run(config, run_dir)
+        summary = run(config, new_run_dir(config), list(HydraConfig.get().overrides.task))
     except (ConfigError, CheckpointError) as err:
         print(f"rasls.train: {err}", file=sys.stderr)
         raise SystemExit(2) from err
