@@ -3,6 +3,7 @@ is killed and resumed, and the report."""
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
@@ -159,9 +160,12 @@ def test_tiny_training_is_killed_resumes_and_continues_with_equal_counters(tmp_p
     frames_at_kill = saved["counters"]["frames"]
     assert 0 < frames_at_kill < 64
 
-    resumed = subprocess.run(_train_command(tmp_path, [f"resume={run_dir}"]), env=env,
+    # The same command line resumes it: overrides equal to the saved config change nothing.
+    resumed = subprocess.run(_train_command(tmp_path, ["collector.total_frames=64",
+                                                       f"resume={run_dir}"]), env=env,
                              capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert f"resumed {run_dir}" in resumed.stderr
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["frames"] == 64
     history = json.loads((run_dir / "history.json").read_text())
@@ -231,3 +235,321 @@ def test_greedy_evaluation_visits_every_evaluation_scene():
     finally:
         for env in envs:
             env.close()
+
+
+# ---------------------------------------------------------------------------- replay file size
+def test_replay_file_grows_with_the_fill(tmp_path):
+    """``save_replay`` writes the filled part only, not the whole preallocated storage."""
+    from tensordict import TensorDict
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+    capacity, row = 256, 1024  # transitions; float32 values per transition
+
+    def saved_size(fill: int) -> int:
+        buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity), batch_size=2)
+        buffer.extend(TensorDict({"x": torch.randn(fill, row)}, [fill]))
+        path = tmp_path / f"replay{fill}.pt"
+        save_replay(buffer, path)
+        again = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity), batch_size=2)
+        load_replay(again, path)
+        assert len(again) == fill and torch.equal(again[torch.arange(fill)]["x"],
+                                                  buffer[torch.arange(fill)]["x"])
+        return path.stat().st_size
+
+    small, large = saved_size(4), saved_size(128)
+    assert small < 4 * 4 * row * 4  # a few times the 4 rows, far from the 256-row capacity
+    assert large > 16 * small
+
+
+# ---------------------------------------------------------------------------- crash safety
+def _tiny_buffer():
+    from tensordict import TensorDict
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+    buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(8), batch_size=2)
+    buffer.extend(TensorDict({"x": torch.arange(3.0)}, [3]))
+    return buffer
+
+
+@pytest.mark.parametrize("fail", ["replace:1", "replace:2", "rmtree:1", "rmtree:2", "save:2"])
+def test_a_kill_between_checkpoint_steps_leaves_a_loadable_latest(tmp_path, monkeypatch, fail):
+    """A checkpoint rewritten at the same frame count (or the next one) is killed between any
+    two of its steps (simulated by raising there): ``latest`` still names a loadable one."""
+    import shutil
+
+    from rasls.training import checkpoint as ckpt
+
+    module = torch.nn.Linear(2, 2)
+    common = {"modules": {"net": module}, "config": {}, "replay_buffer": _tiny_buffer(),
+              "keep": 2}
+    ckpt.save_checkpoint(tmp_path, counters=ckpt.Counters(frames=8), **common)
+    ckpt.save_checkpoint(tmp_path, counters=ckpt.Counters(frames=16), **common)
+    name, nth = fail.split(":")
+    real = {"replace": os.replace, "rmtree": shutil.rmtree, "save": torch.save}[name]
+    calls = []
+
+    def failing(*args, **kwargs):
+        calls.append(args)
+        if len(calls) == int(nth):
+            raise KeyboardInterrupt("killed")
+        return real(*args, **kwargs)
+
+    target = {"replace": (ckpt.os, "replace"), "rmtree": (ckpt.shutil, "rmtree"),
+              "save": (ckpt.torch, "save")}[name]
+    monkeypatch.setattr(*target, failing)
+    for frames in (16, 24):  # a rewrite of the newest, then a new one
+        calls.clear()
+        with contextlib.suppress(KeyboardInterrupt):
+            ckpt.save_checkpoint(tmp_path, counters=ckpt.Counters(frames=frames), **common)
+        folder = latest_checkpoint(tmp_path)
+        state = load_checkpoint(folder)
+        assert state["counters"]["frames"] in (16, 24)
+        load_replay(_tiny_buffer(), folder / "replay.pt")
+    monkeypatch.undo()
+    ckpt.save_checkpoint(tmp_path, counters=ckpt.Counters(frames=32), **common)
+    kept = sorted(p.name for p in (tmp_path / "checkpoints").iterdir() if p.is_dir()
+                  and not p.name.startswith("."))
+    assert len(kept) == 2 and kept[-1] == f"{32:010d}"
+
+
+# ---------------------------------------------------------------------------- gradient clipping
+def _sac_loss():
+    from rasls.losses import make_masked_sac_loss
+    from rasls.models import make_qvalue
+
+    net = model_config("cpu")
+    return make_masked_sac_loss(make_actor(net, 5, 20), make_qvalue(net, 5, 20), 20, gamma=0.99,
+                                target_entropy="auto", target_entropy_weight=0.5,
+                                alpha_init=0.2, deactivate_vmap=True)
+
+
+def _grad_norm(optimiser):
+    return float(torch.linalg.vector_norm(torch.stack(
+        [torch.linalg.vector_norm(p.grad) for g in optimiser.param_groups for p in g["params"]])))
+
+
+def test_each_network_is_clipped_by_its_own_norm():
+    """A huge critic gradient does not shrink the actor's; 0 or null disables a clip."""
+    from rasls.training.loop import clip_gradients, make_optimisers
+
+    settings = TrainSettings.from_dict(composed(
+        ["optim.grad_clip_norm.actor=10", "optim.grad_clip_norm.value=1",
+         "optim.grad_clip_norm.alpha=0"]))
+    loss = _sac_loss()
+    optimisers = make_optimisers(loss, settings.optim)
+    assert set(optimisers) == {"actor", "value", "alpha"}
+    scale = {"actor": 1e-3, "value": 1e3, "alpha": 1e3}
+    for name, optimiser in optimisers.items():
+        for group in optimiser.param_groups:
+            for p in group["params"]:
+                p.grad = torch.full_like(p, scale[name])
+    before = {name: _grad_norm(o) for name, o in optimisers.items()}
+    norms = clip_gradients(optimisers, settings.optim.clip_norms())
+    assert norms == pytest.approx(before)
+    assert _grad_norm(optimisers["actor"]) == pytest.approx(before["actor"])  # under its 10
+    assert _grad_norm(optimisers["value"]) == pytest.approx(1.0, rel=1e-4)
+    assert _grad_norm(optimisers["alpha"]) == pytest.approx(before["alpha"])  # not clipped
+
+
+def test_gradient_clip_settings():
+    one = TrainSettings.from_dict(composed(["optim.grad_clip_norm=5"])).optim
+    assert one.clip_norms() == {"actor": 5.0, "value": 5.0, "alpha": 5.0}
+    off = TrainSettings.from_dict(composed(["optim.grad_clip_norm=null"])).optim
+    assert off.clip_norms() == {"actor": None, "value": None, "alpha": None}
+    for bad, needle in (("optim.grad_clip_norm.actor=-1", "grad_clip_norm"),
+                        ("+optim.grad_clip_norm.trunk=1", "trunk")):
+        with pytest.raises(ConfigError, match=needle):
+            TrainSettings.from_dict(composed([bad]))
+
+
+# ---------------------------------------------------------------------------- devices
+@pytest.mark.parametrize(("name", "available", "expected"), [
+    ("auto", True, "cuda"), ("auto", False, "cpu"), ("cpu", True, "cpu"),
+    ("cuda:1", False, "cuda:1")])
+def test_device_resolution(monkeypatch, name, available, expected):
+    from rasls.training.config import resolve_device
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: available)
+    assert resolve_device(name) == torch.device(expected)
+
+
+@pytest.mark.parametrize("device", ["gpu", "cuda:x", "cuda:-1", "auto:0"])
+def test_bad_devices_are_refused(device):
+    with pytest.raises(ConfigError, match="device"):
+        TrainSettings.from_dict(composed([f"device={device}"]))
+
+
+def test_the_cpu_policy_gets_the_learners_actor_weights():
+    from tensordict import TensorDict
+
+    from rasls.training.loop import copy_actor_weights
+
+    loss = _sac_loss()
+    policy = make_actor(model_config("cpu"), 5, 20)
+    copy_actor_weights(loss, policy)
+    with torch.no_grad():
+        for value in loss.actor_network_params.values(True, True):
+            value.add_(0.5)
+    copy_actor_weights(loss, policy)
+    mine = TensorDict.from_module(policy)
+    for key, value in loss.actor_network_params.items(True, True):
+        assert torch.equal(mine[key], value.detach().cpu()), key
+
+
+# ---------------------------------------------------------------------------- reward terms
+def test_reward_term_episode_sums_span_batches():
+    """Per-worker running sums across batches; one row per ended episode."""
+    from tensordict import TensorDict
+
+    from rasls.training.loop import EpisodeTermSums
+
+    def batch(terms, done):  # [workers=2, frames=3]
+        terms = torch.tensor(terms, dtype=torch.float32)
+        done = torch.tensor(done, dtype=torch.bool).unsqueeze(-1)
+        return TensorDict({"next": {"done": done, "reward_terms": {"map": terms,
+                                                                   "step": -terms}}}, [2, 3])
+
+    sums = EpisodeTermSums()
+    assert sums.update(batch([[1, 2, 3], [1, 1, 1]], [[0, 1, 0], [0, 0, 0]])) == [
+        {"map": 3.0, "step": -3.0}]
+    ended = sums.update(batch([[4, 5, 6], [1, 1, 1]], [[0, 0, 1], [1, 0, 0]]))
+    assert ended == [{"map": 4.0, "step": -4.0}, {"map": 18.0, "step": -18.0}]
+    row = sums.summary(ended)
+    assert row["episode_reward_map_mean"] == pytest.approx(11.0)
+    assert row["episode_reward_map_std"] == pytest.approx(7.0)
+    assert sums.summary([]) == {}
+
+
+# ---------------------------------------------------------------------------- logs after a resume
+def test_scalar_logs_are_cut_back_to_the_checkpoint(tmp_path):
+    from rasls.training.loop import truncate_scalar_logs
+
+    scalars = tmp_path / "logs" / "scalars"
+    scalars.mkdir(parents=True)
+    (scalars / "loss.csv").write_text("8,1.0\n16,2.0\n24,3.0\n")
+    (scalars / "late.csv").write_text("24,1.0\n")
+    truncate_scalar_logs(tmp_path / "logs", 16)
+    assert (scalars / "loss.csv").read_text() == "8,1.0\n16,2.0\n"
+    assert (scalars / "late.csv").read_text() == ""
+
+
+# ---------------------------------------------------------------------------- a run in process
+def _csv_steps(path: Path) -> list[int]:
+    return [int(line.split(",")[0]) for line in path.read_text().splitlines() if line]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """A 16-frame run in this process (fork workers), recording every checkpoint write."""
+    from rasls.train import run
+    from rasls.training import loop
+
+    run_dir = tmp_path_factory.mktemp("tiny") / "run"
+    written: list[int] = []
+    real = loop.save_checkpoint
+
+    def recording(*args, **kwargs):
+        written.append(kwargs["counters"].frames)
+        return real(*args, **kwargs)
+
+    loop.save_checkpoint = recording
+    try:
+        summary = run(composed(TINY), run_dir)
+    finally:
+        loop.save_checkpoint = real
+    return run_dir, summary, written
+
+
+def test_the_final_checkpoint_is_written_once(tiny_run):
+    _, summary, written = tiny_run
+    assert summary["frames"] == 16
+    assert written == sorted(set(written)) and written[-1] == 16
+
+
+def test_episode_reward_terms_are_logged(tiny_run):
+    run_dir, _, _ = tiny_run
+    scalars = run_dir / "logs" / "scalars"
+    assert list(scalars.glob("episode_reward_*_mean.csv"))
+    assert list(scalars.glob("episode_reward_*_std.csv"))
+
+
+def test_the_saved_policy_is_the_learners_actor(tiny_run):
+    from tensordict import TensorDict
+
+    from rasls.models import load_policy
+
+    run_dir, _, _ = tiny_run
+    actor, _ = load_policy(run_dir / "policy.pt")
+    state = load_checkpoint(latest_checkpoint(run_dir))["modules"]["loss"]
+    mine = TensorDict.from_module(actor)
+    for key, value in mine.items(True, True):
+        assert torch.equal(value, state["actor_network_params." + ".".join(key)]), key
+
+
+@pytest.fixture(scope="module")
+def resumed_run(tiny_run, tmp_path_factory):
+    """The tiny run as if killed after its first checkpoint (``latest`` names the 8-frame one,
+    the logs go on to 16), resumed with ``collector.total_frames=24``."""
+    import shutil
+
+    from rasls.train import run
+
+    run_dir = tmp_path_factory.mktemp("resumed") / "run"
+    shutil.copytree(tiny_run[0], run_dir)
+    (run_dir / "checkpoints" / "latest").write_text(f"{8:010d}\n")
+    overrides = [*TINY, "collector.total_frames=24", f"resume={run_dir}"]
+    summary = run(composed(overrides), tmp_path_factory.mktemp("unused") / "x", overrides)
+    return run_dir, summary
+
+
+def test_a_resumed_run_logs_each_step_once(resumed_run):
+    run_dir, summary = resumed_run
+    assert summary["frames"] == 24
+    files = list((run_dir / "logs" / "scalars").glob("*.csv"))
+    assert files
+    for path in files:
+        steps = _csv_steps(path)
+        assert steps == sorted(set(steps)), path.name
+    assert _csv_steps(run_dir / "logs" / "scalars" / "episodes.csv")[-1] == 24
+
+
+def test_resume_overrides_are_applied_and_recorded(resumed_run):
+    run_dir, _ = resumed_run
+    resumes = yaml.safe_load((run_dir / "resumes.yaml").read_text())
+    assert resumes[-1]["overrides"] == {"collector.total_frames": 24}
+    assert resumes[-1]["frames"] == 8
+    assert yaml.safe_load((run_dir / "config.yaml").read_text())["collector"]["total_frames"] \
+        == 24
+
+
+@pytest.mark.parametrize("override", ["optim.batch_size=8", "model.preset=paper",
+                                      "experiment=rasls"])
+def test_resume_refuses_overrides_that_change_the_run(resumed_run, override, capsys):
+    from rasls.train import run
+
+    run_dir, _ = resumed_run
+    overrides = [override, f"resume={run_dir}"]
+    before = {p: p.stat().st_mtime_ns for p in run_dir.rglob("*")}
+    with pytest.raises(ConfigError, match=override.split("=")[0].replace(".", r"\.")):
+        run(composed(overrides), run_dir.parent / "unused", overrides)
+    assert {p: p.stat().st_mtime_ns for p in run_dir.rglob("*")} == before
+
+
+def test_resume_says_what_it_resumed(tiny_run, tmp_path, capsys):
+    import shutil
+
+    from rasls.train import run
+
+    run_dir = tmp_path / "run"
+    shutil.copytree(tiny_run[0], run_dir)
+    run({**composed(TINY), "resume": str(run_dir)}, tmp_path / "unused")
+    err = capsys.readouterr().err
+    assert f"resumed {run_dir}" in err and "16 frames" in err and "episodes" in err
+
+
+def test_a_refused_config_creates_no_run_folder(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "rasls.train", "optim.batch_size=-3",
+                          f"out_root={tmp_path / 'runs'}"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 2 and "batch_size" in out.stderr
+    assert list(tmp_path.iterdir()) == []
