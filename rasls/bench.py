@@ -359,6 +359,22 @@ def reward_figures(env: RASLSEnv, seed: int, repeats: int) -> dict[str, float]:
     return {"diffmap_reward_ms": _ms_per_call(lambda: filter_new_area(before, after), repeats)}
 
 
+def scene_generation_figures(seed: int, offices: int = 36,
+                             warmup: int = 3) -> dict[str, float]:
+    """``scene_generation_ms``: mean wall-clock milliseconds to generate one procedural office
+    (the training stream of environment seed ``seed``, all layouts and sizes), over ``offices``
+    offices after ``warmup`` first ones."""
+    from rasls.scene.procedural import ProceduralScenes
+
+    source = ProceduralScenes()
+    for episode in range(warmup):
+        source.scene_for_episode(episode, seed)
+    started = time.perf_counter()
+    for episode in range(warmup, warmup + offices):
+        source.scene_for_episode(episode, seed)
+    return {"scene_generation_ms": (time.perf_counter() - started) * 1e3 / offices}
+
+
 def _rounded(value: object) -> object:
     """``value`` with every float rounded to 3 decimals (nested dicts too)."""
     if isinstance(value, float):
@@ -402,6 +418,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
     figures.update(graph_episode_figures(scene, config, args["seed"]))
     figures.update(reward_figures(env, args["seed"], args["repeats"]))
+    figures.update(scene_generation_figures(args["seed"]))
     if args["slam"]:
         from rasls.mapping.slam_eval import decision_step_figures, slam_figures
 

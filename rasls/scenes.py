@@ -2,7 +2,8 @@
 
 Usage (``key=value`` arguments, as with Hydra overrides)::
 
-    python -m rasls.scenes generate out=<dir> [n=16] [seed=0] [style=train|val]
+    python -m rasls.scenes generate out=<dir> [n=16] [seed=0] [style=train|val|<layout>]
+    python -m rasls.scenes styles
     python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
     python -m rasls.scenes validate scene=<file>
 
@@ -29,12 +30,16 @@ from rasls.config import MappingConfig
 from rasls.scene.generator import GENERATOR_PRESETS, generate_set
 from rasls.scene.loader import SceneError, load_scene, save_scene
 from rasls.scene.model import Scene
+from rasls.scene.procedural import LAYOUT_NAMES, generate_layout_set
 from rasls.scene.raster import rasterize_scene
 
 USAGE = """\
 usage:
-  python -m rasls.scenes generate out=<dir> [n=16] [seed=0] [style=train|val]
-      write n generated offices as <dir>/office_<style>_<index>.yaml (seeds seed .. seed+n-1)
+  python -m rasls.scenes generate out=<dir> [n=16] [seed=0] [style=train|val|<layout>]
+      write n generated offices as <dir>/office_<style>_<index>.yaml (seeds seed .. seed+n-1);
+      train and val are the embedded sets' styles, a layout is one of `styles`
+  python -m rasls.scenes styles
+      print the generator's layout names, one per line
   python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
       draw a scene from above into a PNG file
   python -m rasls.scenes validate scene=<file>
@@ -86,13 +91,22 @@ def _generate(values: Mapping[str, Any]) -> int:
     count = _at_least(values, "n", 1)
     seed = _at_least(values, "seed", 0)
     style = values["style"]
-    if style not in GENERATOR_PRESETS:
-        raise UsageError(f"style={style!r}; known styles: {', '.join(GENERATOR_PRESETS)}")
+    if style in GENERATOR_PRESETS:
+        scenes = generate_set(style, count, seed)
+    elif style in LAYOUT_NAMES:
+        scenes = generate_layout_set(style, count, seed)
+    else:
+        raise UsageError(f"style={style!r}; known styles: "
+                         f"{', '.join((*GENERATOR_PRESETS, *LAYOUT_NAMES))}")
     out = Path(values["out"])
-    scenes = generate_set(style, count, seed)
     for scene in scenes:
         save_scene(scene, out / f"{scene.name}.yaml")
     print(f"wrote {len(scenes)} {style} scenes (seeds {seed}..{seed + count - 1}) to {out}")
+    return EXIT_OK
+
+
+def _styles(values: Mapping[str, Any]) -> int:
+    print("\n".join(LAYOUT_NAMES))
     return EXIT_OK
 
 
@@ -131,6 +145,7 @@ def summary(scene: Scene) -> str:
 _COMMANDS: dict[str, _Command] = {
     "generate": _Command(_generate, {"out": None, "n": 16, "seed": 0, "style": "train"},
                          required=("out",)),
+    "styles": _Command(_styles, {}),
     "render": _Command(_render, {"scene": None, "out": None,
                                  "resolution_m": MappingConfig.resolution_m},
                        required=("scene", "out")),

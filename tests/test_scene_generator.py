@@ -238,3 +238,12 @@ def test_unknown_split_is_refused() -> None:
         embedded_scene_paths("test")
     with pytest.raises(ValueError, match="known splits: train, val"):
         load_embedded("validation")
+
+
+def test_new_wall_styles_and_screens_are_checked() -> None:
+    with pytest.raises(ConfigError, match="screen_gap_m"):
+        OfficeGeneratorConfig(screen_gap_m=0.3)
+    with pytest.raises(ConfigError, match="a room and the ring corridor"):
+        OfficeGeneratorConfig(wall_style="ring", side_m=(4.0, 8.0))
+    with pytest.raises(ConfigError, match="wall_style"):
+        OfficeGeneratorConfig(wall_style="maze")

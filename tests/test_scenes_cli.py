@@ -94,6 +94,32 @@ def test_generate_defaults_to_sixteen_training_scenes(tmp_path: Path) -> None:
         f"office_train_{i:02d}.yaml" for i in range(16)]
 
 
+def test_styles_prints_the_layout_names(capsys: pytest.CaptureFixture) -> None:
+    from rasls.scene.procedural import LAYOUT_NAMES
+
+    assert main(["styles"]) == EXIT_OK
+    names = capsys.readouterr().out.split()
+    assert names == list(LAYOUT_NAMES)
+    assert {"grid", "l_corridor", "open_plan", "hallway", "ring", "l_u_floor",
+            "crowded"} <= set(names)
+
+
+def test_generate_writes_offices_of_one_layout(tmp_path: Path) -> None:
+    assert main(["generate", f"out={tmp_path}", "n=2", "seed=3", "style=ring"]) == EXIT_OK
+    files = sorted(tmp_path.iterdir())
+    assert [f.name for f in files] == ["office_ring_00.yaml", "office_ring_01.yaml"]
+    first = [f.read_bytes() for f in files]
+    assert main(["generate", f"out={tmp_path}", "n=2", "seed=3", "style=ring"]) == EXIT_OK
+    assert [f.read_bytes() for f in files] == first
+    assert main(["validate", f"scene={files[0]}"]) == EXIT_OK
+
+
+def test_generate_refuses_an_unknown_layout(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture) -> None:
+    assert main(["generate", f"out={tmp_path}", "style=maze"]) == EXIT_USAGE
+    assert "open_plan" in capsys.readouterr().err
+
+
 def test_render_writes_a_png(good_scene: Path, tmp_path: Path) -> None:
     out = tmp_path / "pictures" / "val.png"
     assert main(["render", f"scene={good_scene}", f"out={out}"]) == EXIT_OK

@@ -1,6 +1,12 @@
 # The environment each collector worker builds with rasls.make_env.
-train_scenes: train        # embedded split, a scene file or a folder of scene files
+train_scenes: procedural   # a new generated office every episode; or train, val, test, a file or folder
 eval_scenes: val
+# What `procedural` draws (rasls.scene.procedural.ProceduralConfig): layout names (python -m
+# rasls.scenes styles), outer sides in metres (6 up to mapping.map_size_m), furniture density in [0, 1].
+procedural:
+  layouts: [grid, l_corridor, open_plan, hallway, ring, l_u_floor, crowded]
+  size_m: [6.0, 16.0]
+  density: [0.2, 0.9]
 # Nested rasls.config.WorldConfig overrides (robot, lidar, camera, detector, mapping, ...).
 world:
   slam:

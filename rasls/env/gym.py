@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -14,50 +12,9 @@ from tensordict import TensorDict
 
 from rasls.config import WorldConfig, from_mapping
 from rasls.env.waypoint_env import RASLSEnv
-from rasls.scene.embedded import load_embedded
-from rasls.scene.loader import load_scene
-from rasls.scene.model import Scene
-from rasls.scene.occupancy_image import IMAGE_SUFFIXES, load_occupancy_image
+from rasls.scene.resolve import resolve_scenes
 
-
-def resolve_scenes(scenes: str | Path | Scene | Sequence[Scene | str | Path], *,
-                   image_resolution_m: float | None = None,
-                   image_start: tuple[float, float, float] | None = None) -> list[Scene]:
-    """Scenes from a split name of the embedded set (``"train"``, ``"val"``), a file, a folder of
-    ``.yaml`` scene files, a :class:`Scene`, or a list of any of these.
-
-    A ``.yaml`` file is a ``rasls-scene/1`` scene or a ROS ``map_server`` map
-    (:func:`~rasls.scene.loader.load_scene`). A ``.png`` or ``.pgm`` file is a floor plan
-    (:func:`~rasls.scene.occupancy_image.load_occupancy_image`) of ``image_resolution_m`` metres
-    per pixel, starting the robot at ``image_start`` (x, y, yaw), or where the loader chooses
-    when ``None``; both apply to every image in a list. A folder's images are not loaded, only
-    its ``.yaml`` files.
-
-    Raises:
-        ValueError: a folder without ``.yaml`` files, or an image without ``image_resolution_m``.
-        SceneError: a scene file or image that breaks its format's rules.
-    """
-    if isinstance(scenes, Scene):
-        return [scenes]
-    if isinstance(scenes, str) and scenes in ("train", "val"):
-        return load_embedded(scenes)
-    if isinstance(scenes, (str, Path)):
-        path = Path(scenes)
-        if path.is_dir():
-            files = sorted(path.glob("*.yaml"))
-            if not files:
-                raise ValueError(f"{path}: the folder holds no .yaml scene files")
-            return [load_scene(f) for f in files]
-        if path.suffix.lower() in IMAGE_SUFFIXES:
-            if image_resolution_m is None:
-                raise ValueError(
-                    f"{path}: an occupancy image needs its resolution: give image_resolution_m "
-                    "(metres per pixel), or load it through a map_server YAML file that sets "
-                    "`resolution`")
-            return [load_occupancy_image(path, image_resolution_m, start=image_start)]
-        return [load_scene(path)]
-    return [s for item in scenes for s in resolve_scenes(
-        item, image_resolution_m=image_resolution_m, image_start=image_start)]
+__all__ = ["OfficeGymEnv", "resolve_scenes"]  # resolve_scenes lives in rasls.scene.resolve
 
 
 def _box(spec) -> spaces.Box:

@@ -25,6 +25,7 @@ from rasls.navigation.navigator import (
 )
 from rasls.scene.loader import check_scene
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
+from rasls.scene.source import SceneList, SceneSource
 from rasls.sim.detector import Detector
 
 
@@ -68,8 +69,14 @@ class RASLSEnv(EnvBase):
     - ``truncated`` after ``episode.max_decision_steps`` steps.
 
     ## Scenes
-    ``scenes`` is one scene or a list; with several, the environment moves to the next after every
-    ``episode.episodes_per_scene`` episodes. All must fit in ``mapping.map_size_m``.
+    ``scenes`` is one scene, a list, or a :class:`~rasls.scene.source.SceneSource` (such as
+    :class:`~rasls.scene.procedural.ProceduralScenes`, a new office every episode). Each reset
+    asks the source for the scene of the next episode (counted from the last seeding) and builds
+    a new world only when the scene changes; a list is wrapped in a
+    :class:`~rasls.scene.source.SceneList`, which moves to the next scene after every
+    ``episode.episodes_per_scene`` episodes. All scenes share the source's minimum corner and
+    must fit in ``mapping.map_size_m``; a list is checked at construction, a drawn scene when
+    drawn. An environment never seeded draws its seed from the operating system.
 
     Example:
         >>> from rasls.scene.embedded import load_embedded
@@ -81,30 +88,40 @@ class RASLSEnv(EnvBase):
 
     batch_locked = True
 
-    def __init__(self, scenes: Scene | Sequence[Scene], config: WorldConfig | None = None,
-                 detector: Detector | None = None, device: str | torch.device = "cpu") -> None:
+    def __init__(self, scenes: Scene | Sequence[Scene] | SceneSource,
+                 config: WorldConfig | None = None, detector: Detector | None = None,
+                 device: str | torch.device = "cpu") -> None:
         super().__init__(device=device, batch_size=torch.Size([]))
-        self.scenes: list[Scene] = [scenes] if isinstance(scenes, Scene) else list(scenes)
-        if not self.scenes:
-            raise ValueError("RASLSEnv needs at least one scene")
         self.world_config = config or WorldConfig()
-        corners = {s.bounds[0] for s in self.scenes}
-        if len(corners) > 1:
-            raise ValueError(
-                "RASLSEnv: all scenes must share their minimum corner, which anchors the map, "
-                f"the pose and the waypoints; got {sorted(corners)}")
-        for scene in self.scenes:  # the configured robot may be larger than the scene assumed
-            check_scene(scene, str(scene.source or scene.name), robot=self.world_config.robot)
-        grids = [map_grid_for(s, self.world_config) for s in self.scenes]
-        self.map_shape = grids[0].shape
+        if isinstance(scenes, SceneSource):
+            self.scene_source: SceneSource = scenes
+        else:
+            if not isinstance(scenes, Scene) and not list(scenes):
+                raise ValueError("RASLSEnv needs at least one scene")
+            try:
+                self.scene_source = SceneList(scenes,
+                                              self.world_config.episode.episodes_per_scene)
+            except ValueError as err:
+                raise ValueError(f"RASLSEnv: {err}") from err
+        if isinstance(self.scene_source, SceneList):
+            for scene in self.scene_source.scenes:  # the robot may be larger than assumed
+                self._check(scene)
+        x0, y0 = self.scene_source.origin_m
+        size_x, size_y = self.world_config.mapping.map_size_m
+        grid = GridGeometry.from_bounds(((x0, y0), (x0 + size_x, y0 + size_y)),
+                                        self.world_config.mapping.resolution_m)
+        self.map_shape = grid.shape
         self._detector = detector
         self._rng = np.random.default_rng()
+        self._scene_seed = self._fresh_seed()
         self._episode = 0
-        self._scene_index = 0
+        self._scene: Scene | None = None
+        self._scene_key: tuple[int, int] | None = None
+        """(seed, episode) that ``_scene`` was drawn for."""
         self.sim: OfficeSimulation | None = None
         self.navigator = Navigator(self.world_config.robot, self.world_config.navigation)
         self.last_navigation: NavigationResult | None = None
-        self._make_specs(grids[0])
+        self._make_specs(grid)
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self, grid: GridGeometry) -> None:
@@ -143,9 +160,43 @@ class RASLSEnv(EnvBase):
 
     # ------------------------------------------------------------------ episode
     @property
+    def scenes(self) -> list[Scene]:
+        """The scenes of a fixed list (for a procedural source: the scenes drawn so far, only the
+        current one kept)."""
+        if isinstance(self.scene_source, SceneList):
+            return list(self.scene_source.scenes)
+        return [self.scene]
+
+    @property
     def scene(self) -> Scene:
         """The scene of the current (or, before the first reset, the first) episode."""
-        return self.scenes[self._scene_index]
+        if self._scene is None:
+            self._draw(self._episode)
+        return self._scene  # type: ignore[return-value]
+
+    @staticmethod
+    def _fresh_seed() -> int:
+        """A seed for scene drawing when the environment is not seeded (from the OS)."""
+        return int(np.random.SeedSequence().generate_state(1, np.uint64)[0])
+
+    def _check(self, scene: Scene) -> None:
+        """Refuse a scene that breaks the environment's rules (corner, map size, robot fit)."""
+        if scene.bounds[0] != tuple(self.scene_source.origin_m):
+            raise ValueError(
+                f"RASLSEnv: scene {scene.name!r} has its minimum corner at {scene.bounds[0]}, not "
+                f"at the source's {self.scene_source.origin_m}, which anchors the map")
+        map_grid_for(scene, self.world_config)
+        check_scene(scene, str(scene.source or scene.name), robot=self.world_config.robot)
+
+    def _draw(self, episode: int) -> Scene:
+        """Make the scene of ``episode`` current (drawn once per seed and episode)."""
+        key = (self._scene_seed, episode)
+        if self._scene is None or self._scene_key != key:
+            scene = self.scene_source.scene_for_episode(episode, self._scene_seed)
+            if not isinstance(self.scene_source, SceneList):
+                self._check(scene)
+            self._scene, self._scene_key = scene, key
+        return self._scene
 
     @property
     def grid(self) -> GridGeometry:
@@ -154,17 +205,15 @@ class RASLSEnv(EnvBase):
 
     def _set_seed(self, seed: int | None) -> None:
         self._rng = np.random.default_rng(seed)
+        self._scene_seed = self._fresh_seed() if seed is None else int(seed)
         self._episode = 0
-        self._scene_index = 0
 
     def _simulation_for_episode(self) -> OfficeSimulation:
-        per_scene = self.world_config.episode.episodes_per_scene
-        index = (self._episode // per_scene) % len(self.scenes)
-        if self.sim is None or self.sim.scene is not self.scenes[index]:
+        scene = self._draw(self._episode)
+        if self.sim is None or self.sim.scene is not scene:
             if self.sim is not None:
                 self.sim.close()
-            self._scene_index = index
-            self.sim = OfficeSimulation(self.scene, self.world_config, self._rng, self._detector)
+            self.sim = OfficeSimulation(scene, self.world_config, self._rng, self._detector)
         else:
             self.sim.rng = self._rng
             self.sim.reset()

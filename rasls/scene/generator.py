@@ -5,13 +5,19 @@ corridor, furnished by layout habits: a desk with its office chair in front of i
 ringed by two to four breakfast chairs, a sofa facing a coffee table, and cabinets or shelves
 (category ``obstacle``), often against walls.
 
-The wall topology follows :attr:`OfficeGeneratorConfig.wall_style`:
+The wall topology follows :attr:`OfficeGeneratorConfig.wall_style` (the tilings of
+:mod:`rasls.scene.layouts`):
 
 * ``"grid"`` -- rooms on an aligned grid of partitions, sometimes split by a straight corridor
   (the training style);
-* ``"l_corridor"`` -- an L-shaped corridor with rooms on both of its sides (the validation style),
+* ``"l_corridor"`` -- an L-shaped corridor with rooms on both of its sides (the validation style);
+* ``"hallway"`` -- private offices along a straight hallway;
+* ``"ring"`` -- an island block of rooms with a corridor loop around it;
+* ``"l_u_floor"`` -- an L- or U-shaped floor (a notch outside the building),
 
 so evaluation scenes can share the layout habits of the training scenes and differ in their walls.
+A boundary between two rooms becomes a wall, a wall with a doorway, an opening, or (in open plans)
+a free-standing screen with a gap at both ends.
 
 Every scene is checked before it is returned: furniture groups keep ``group_clearance_m`` from each
 other and from walls (or stand flush against a wall), doorways stay clear, and all open floor is
@@ -26,13 +32,22 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, fields, replace
-from itertools import pairwise
 
 import cv2
 import numpy as np
 
 from rasls.config import ConfigError, LidarConfig, MappingConfig, RobotConfig, is_finite_number
 from rasls.mapping.grid import GridGeometry
+from rasls.scene.layouts import (
+    EPS_M,
+    TILINGS,
+    WALL_STYLES,
+    Range,
+    Rect,
+    Room,
+    least_side_m,
+    uniform_step,
+)
 from rasls.scene.loader import check_scene
 from rasls.scene.model import OBSTACLE, RobotStart, Scene, SceneObject, Wall
 from rasls.scene.raster import (
@@ -43,17 +58,8 @@ from rasls.scene.raster import (
     swept_area,
 )
 
-WALL_STYLES: tuple[str, ...] = ("grid", "l_corridor")
-"""Partition topologies the generator knows."""
 ROOM_FUNCTIONS: tuple[str, ...] = ("office", "kitchen", "lounge")
 """What a room is furnished as: desks, a breakfast table, or a sofa corner."""
-
-_EPS_M = 1e-6
-"""Geometric comparisons tolerate this much floating-point noise."""
-_SNAP_DECIMALS = 9
-"""Values rounded to a step are also rounded to this many decimals, dropping float noise."""
-
-Range = tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -90,6 +96,23 @@ class OfficeGeneratorConfig:
     """Chance that a partition not needed for connectivity still gets a doorway."""
     open_partition_probability: float = 0.15
     """Chance that a partition between two rooms is left out (an open-plan area)."""
+    extra_open_probability: float = 0.0
+    """Chance that a partition not needed for connectivity is left out too (open plans)."""
+    screen_probability: float = 0.0
+    """Chance that a left-out partition is a free-standing screen, with a gap at both ends."""
+    screen_gap_m: float = 1.0
+    """Clear gap between each end of a screen and the next wall or screen line."""
+    screen_min_length_m: float = 1.0
+    """Shortest screen built (a shorter stretch stays open)."""
+    screen_height_m: float = 1.5
+    end_room_probability: float = 0.5
+    """Chance that a ``hallway`` office has a large room closing one end of the hallway."""
+    ring_strip_probability: float = 0.7
+    """Chance, per side, that a ``ring`` office has a strip of rooms outside the ring."""
+    notch_side_m: Range = (2.5, 6.0)
+    """Range of the sides of the notch cut from an ``l_u_floor`` office."""
+    u_shape_probability: float = 0.5
+    """Chance that an ``l_u_floor`` office is U-shaped (where its side fits), else L-shaped."""
 
     # ---- robot and clearances ----
     robot_radius_m: float = RobotConfig.radius_m
@@ -235,10 +258,12 @@ def _validate_relations(cfg: OfficeGeneratorConfig) -> None:
     if cfg.room_side_m[0] < cfg.doorway_width_m + 2 * cfg.door_jamb_m:
         raise _fail("room_side_m", cfg.room_side_m,
                     "its low end must fit a doorway and its two jambs")
-    with_corridor = cfg.wall_style == "l_corridor"
-    least_side = 2 * cfg.room_side_m[0] + (cfg.corridor_width_m if with_corridor else 0.0)
-    if cfg.side_m[0] < least_side:
-        fits = "two rooms and the corridor" if with_corridor else "two rooms"
+    if cfg.screen_gap_m < cfg.min_passage_m:
+        raise _fail("screen_gap_m", cfg.screen_gap_m,
+                    f"must be at least the robot diameter plus passage_margin_m "
+                    f"({cfg.min_passage_m:.2f} m)")
+    least_side, fits = least_side_m(cfg)
+    if cfg.side_m[0] < least_side - EPS_M:
         raise _fail("side_m", cfg.side_m, f"its low end must fit {fits} ({least_side:.2f} m) for "
                                           f"wall_style {cfg.wall_style!r}")
     if not 0 < cfg.breakfast_table_aspect[0] <= cfg.breakfast_table_aspect[1] <= 1:
@@ -268,59 +293,7 @@ def generator_preset(style: str) -> OfficeGeneratorConfig:
 
 
 # --------------------------------------------------------------------------------------------------
-# Geometry
-
-
-@dataclass(frozen=True)
-class Rect:
-    """An axis-aligned rectangle ``[x0, x1] x [y0, y1]`` in metres."""
-
-    x0: float
-    y0: float
-    x1: float
-    y1: float
-
-    @property
-    def width(self) -> float:
-        return self.x1 - self.x0
-
-    @property
-    def height(self) -> float:
-        return self.y1 - self.y0
-
-    @property
-    def area(self) -> float:
-        return self.width * self.height
-
-    def shifted(self, dx: float, dy: float) -> Rect:
-        return Rect(self.x0 + dx, self.y0 + dy, self.x1 + dx, self.y1 + dy)
-
-    def expanded(self, margin: float) -> Rect:
-        return Rect(self.x0 - margin, self.y0 - margin, self.x1 + margin, self.y1 + margin)
-
-    def overlaps(self, other: Rect) -> bool:
-        """Whether the two share more than a boundary."""
-        return (self.x0 < other.x1 - _EPS_M and other.x0 < self.x1 - _EPS_M
-                and self.y0 < other.y1 - _EPS_M and other.y0 < self.y1 - _EPS_M)
-
-    def transposed(self) -> Rect:
-        return Rect(self.y0, self.x0, self.y1, self.x1)
-
-    def mirrored_x(self, width: float) -> Rect:
-        return Rect(width - self.x1, self.y0, width - self.x0, self.y1)
-
-    def mirrored_y(self, height: float) -> Rect:
-        return Rect(self.x0, height - self.y1, self.x1, height - self.y0)
-
-    def snapped(self) -> Rect:
-        """The rectangle with float noise rounded away (to ``_SNAP_DECIMALS`` decimals)."""
-        return Rect(*(round(v, _SNAP_DECIMALS) for v in (self.x0, self.y0, self.x1, self.y1)))
-
-
-@dataclass(frozen=True)
-class _Room:
-    rect: Rect
-    is_corridor: bool = False
+# Boundaries between rooms
 
 
 @dataclass(frozen=True)
@@ -347,102 +320,8 @@ class _Boundary:
         return Rect(lo, self.at - half_depth, hi, self.at + half_depth)
 
 
-# --------------------------------------------------------------------------------------------------
-# Rooms
 
-
-def _split(rng: np.random.Generator, cfg: OfficeGeneratorConfig, length: float) -> list[float]:
-    """Cut positions ``[0, ..., length]`` splitting ``length`` into rooms of preferred sides."""
-    lo, hi = cfg.room_side_m
-    most = max(1, math.floor(length / lo))
-    least = min(most, max(1, math.ceil(length / hi)))
-    count = int(rng.integers(least, most + 1))
-    for _ in range(cfg.layout_attempts):  # redraw rooms longer than preferred, while that helps
-        shares = rng.dirichlet(np.full(count, cfg.room_size_concentration))
-        sizes = lo + shares * (length - count * lo)
-        if sizes.max() <= hi or count * hi < length:
-            break
-    cuts = np.round(np.round(np.cumsum(sizes)[:-1] / cfg.cut_step_m) * cfg.cut_step_m,
-                    _SNAP_DECIMALS)
-    return [0.0, *(float(c) for c in cuts), float(length)]
-
-
-def _span(lo: float, hi: float, outer_lo: float, outer_hi: float) -> Range:
-    """``[lo, hi]`` narrowed to ``[outer_lo, outer_hi]`` if they overlap, else the outer range."""
-    narrowed = (max(lo, outer_lo), min(hi, outer_hi))
-    return narrowed if narrowed[0] <= narrowed[1] else (outer_lo, outer_hi)
-
-
-def _uniform_step(rng: np.random.Generator, lo: float, hi: float, step: float) -> float:
-    """A uniform draw from [lo, hi] rounded to ``step`` (and kept inside the range)."""
-    value = round(round(float(rng.uniform(lo, hi)) / step) * step, _SNAP_DECIMALS)
-    return min(max(value, lo), hi)
-
-
-def _grid_rooms(rng: np.random.Generator, cfg: OfficeGeneratorConfig, width: float,
-                height: float) -> list[_Room]:
-    """Rooms on an aligned grid; sometimes one band of it is a corridor along the long side."""
-    along_y = height > width
-    if along_y:
-        width, height = height, width
-    lo = cfg.room_side_m[0]
-    room_bands = height - cfg.corridor_width_m
-    with_corridor = rng.random() < cfg.corridor_probability and room_bands >= 2 * lo
-    xs = _split(rng, cfg, width)
-    rooms: list[_Room] = []
-    if with_corridor:
-        low, high = _span(room_bands - cfg.room_side_m[1], cfg.room_side_m[1], lo, room_bands - lo)
-        y_low = _uniform_step(rng, low, high, cfg.cut_step_m)
-        y_high = y_low + cfg.corridor_width_m
-        bands = [[y_low - y for y in reversed(_split(rng, cfg, y_low))],
-                 [y_high + y for y in _split(rng, cfg, height - y_high)]]
-        rooms.append(_Room(Rect(0.0, y_low, width, y_high), is_corridor=True))
-    else:
-        bands = [_split(rng, cfg, height)]
-    for ys in bands:
-        rooms += [_Room(Rect(x0, y0, x1, y1))
-                  for y0, y1 in pairwise(ys)
-                  for x0, x1 in pairwise(xs)]
-    if along_y:
-        rooms = [replace(room, rect=room.rect.transposed()) for room in rooms]
-    return rooms
-
-
-def _l_corridor_rooms(rng: np.random.Generator, cfg: OfficeGeneratorConfig, width: float,
-                      height: float) -> list[_Room]:
-    """An L-shaped corridor with a strip of rooms on its outside and a block of rooms inside it.
-
-    Canonical shape (then mirrored at random): a vertical arm rising from the bottom wall at
-    ``x in [xc, xc + w]`` and a horizontal arm running from it to the right wall at
-    ``y in [yc, yc + w]``; rooms fill the left strip, the top strip and the bottom-right block.
-    """
-    w = cfg.corridor_width_m
-    lo, hi = cfg.room_side_m
-    xc = _uniform_step(rng, *_span(lo, hi, lo, width - w - lo), cfg.cut_step_m)
-    yc = _uniform_step(rng, *_span(height - w - hi, hi, lo, height - w - lo), cfg.cut_step_m)
-    rooms = [_Room(Rect(xc, 0.0, xc + w, yc + w), is_corridor=True),
-             _Room(Rect(xc + w, yc, width, yc + w), is_corridor=True)]
-    left = _split(rng, cfg, height)
-    rooms += [_Room(Rect(0.0, y0, xc, y1)) for y0, y1 in pairwise(left)]
-    top = [xc + x for x in _split(rng, cfg, width - xc)]
-    rooms += [_Room(Rect(x0, yc + w, x1, height)) for x0, x1 in pairwise(top)]
-    block_x = [xc + w + x for x in _split(rng, cfg, width - xc - w)]
-    block_y = _split(rng, cfg, yc)
-    rooms += [_Room(Rect(x0, y0, x1, y1))
-              for y0, y1 in pairwise(block_y)
-              for x0, x1 in pairwise(block_x)]
-    flip_x, flip_y = (bool(v) for v in rng.integers(2, size=2))  # which corner the L turns at
-    if flip_x:
-        rooms = [replace(r, rect=r.rect.mirrored_x(width)) for r in rooms]
-    if flip_y:
-        rooms = [replace(r, rect=r.rect.mirrored_y(height)) for r in rooms]
-    return rooms
-
-
-_TILINGS = {"grid": _grid_rooms, "l_corridor": _l_corridor_rooms}
-
-
-def _boundaries(rooms: Sequence[_Room]) -> list[_Boundary]:
+def _boundaries(rooms: Sequence[Room]) -> list[_Boundary]:
     """Every stretch of partition shared by two rooms."""
     found = []
     for i, a in enumerate(rooms):
@@ -451,10 +330,10 @@ def _boundaries(rooms: Sequence[_Room]) -> list[_Boundary]:
             for vertical in (True, False):
                 ra, rb = ((a.rect, b.rect) if vertical
                           else (a.rect.transposed(), b.rect.transposed()))
-                touching = [x for x in (ra.x1, ra.x0) if abs(x - rb.x0) < _EPS_M
-                            or abs(x - rb.x1) < _EPS_M]
+                touching = [x for x in (ra.x1, ra.x0) if abs(x - rb.x0) < EPS_M
+                            or abs(x - rb.x1) < EPS_M]
                 lo, hi = max(ra.y0, rb.y0), min(ra.y1, rb.y1)
-                if touching and hi - lo > _EPS_M:
+                if touching and hi - lo > EPS_M:
                     found.append(_Boundary((i, j), vertical, touching[0], lo, hi))
     return found
 
@@ -470,12 +349,15 @@ class _Partitions:
     """Areas furniture must not cover: doorway approaches and open partitions."""
 
 
-def _connect(rng: np.random.Generator, cfg: OfficeGeneratorConfig, rooms: Sequence[_Room],
+def _connect(rng: np.random.Generator, cfg: OfficeGeneratorConfig, rooms: Sequence[Room],
              boundaries: Sequence[_Boundary]) -> list[str] | None:
-    """A kind per boundary, ``door``, ``open`` or ``solid``, such that all rooms connect.
+    """A kind per boundary, ``door``, ``open``, ``screen``, ``solid`` or ``none``, such that all
+    rooms connect.
 
     A random spanning tree (Kruskal, corridor boundaries first) gets doorways or openings; every
-    other boundary gets a doorway by chance. ``None`` when the rooms cannot all connect.
+    other boundary gets an opening or a doorway by chance. Openings long enough may become
+    free-standing screens. A boundary of a void is ``solid`` (the building's outline), or
+    ``none`` between two voids. ``None`` when the rooms cannot all connect.
     """
     parent = list(range(len(rooms)))
 
@@ -489,9 +371,13 @@ def _connect(rng: np.random.Generator, cfg: OfficeGeneratorConfig, rooms: Sequen
     keys = rng.random(len(boundaries))
     door_fits = cfg.doorway_width_m + 2 * cfg.door_jamb_m
     corridor = [sum(rooms[k].is_corridor for k in b.rooms) for b in boundaries]
+    voids = [sum(rooms[k].is_void for k in b.rooms) for b in boundaries]
     order = sorted(range(len(boundaries)), key=lambda k: (-corridor[k], keys[k]))
     for k in order:
         i, j = boundaries[k].rooms
+        if voids[k]:
+            kinds[k] = "none" if voids[k] == 2 else "solid"
+            continue
         if corridor[k] == 2:
             kinds[k] = "open"
         elif boundaries[k].length < door_fits:
@@ -499,18 +385,59 @@ def _connect(rng: np.random.Generator, cfg: OfficeGeneratorConfig, rooms: Sequen
         elif find(i) != find(j):
             open_plan = corridor[k] == 0 and rng.random() < cfg.open_partition_probability
             kinds[k] = "open" if open_plan else "door"
+        elif (corridor[k] == 0 and cfg.extra_open_probability > 0
+              and rng.random() < cfg.extra_open_probability):
+            kinds[k] = "open"
         elif rng.random() < cfg.extra_doorway_probability:
             kinds[k] = "door"
+        if (kinds[k] == "open" and corridor[k] == 0 and cfg.screen_probability > 0
+                and boundaries[k].length >= 2 * cfg.screen_gap_m + cfg.screen_min_length_m
+                and rng.random() < cfg.screen_probability):
+            kinds[k] = "screen"
         if kinds[k] != "solid":
             parent[find(i)] = find(j)
-    roots = {find(i) for i in range(len(rooms))}
+    roots = {find(i) for i, room in enumerate(rooms) if not room.is_void}
     return kinds if len(roots) == 1 else None
 
 
-def _outer_walls(cfg: OfficeGeneratorConfig, width: float, height: float) -> list[Wall]:
+def _outer_walls(cfg: OfficeGeneratorConfig, width: float, height: float,
+                 rooms: Sequence[Room]) -> list[Wall]:
+    """Walls along the outer rectangle's sides, except where a void (outside floor) meets it."""
     corners = [(0.0, 0.0), (width, 0.0), (width, height), (0.0, height)]
-    return [Wall(a, b, cfg.outer_wall_thickness_m, cfg.wall_height_m)
-            for a, b in zip(corners, corners[1:] + corners[:1], strict=True)]
+    walls = []
+    for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+        covered = _floor_along(a, b, [r.rect for r in rooms if not r.is_void])
+        if covered == [(0.0, 1.0)]:
+            walls.append(Wall(a, b, cfg.outer_wall_thickness_m, cfg.wall_height_m))
+            continue
+        for t0, t1 in covered:
+            ends = [tuple(_round(p + t * (q - p), cfg.coordinate_decimals)
+                          for p, q in zip(a, b, strict=True)) for t in (t0, t1)]
+            walls.append(Wall(ends[0], ends[1],  # type: ignore[arg-type]
+                              cfg.outer_wall_thickness_m, cfg.wall_height_m))
+    return walls
+
+
+def _floor_along(a: tuple[float, float], b: tuple[float, float],
+                 floor: Sequence[Rect]) -> list[tuple[float, float]]:
+    """The merged stretches ``(t0, t1)`` (fractions from ``a`` to ``b``) of the outer side ``a``-
+    ``b`` that a floor rectangle touches."""
+    vertical = abs(a[0] - b[0]) < EPS_M
+    at, start, end = (a[0], a[1], b[1]) if vertical else (a[1], a[0], b[0])
+    spans = []
+    for r in floor:
+        lo_edge, hi_edge, lo, hi = (r.x0, r.x1, r.y0, r.y1) if vertical else (r.y0, r.y1, r.x0,
+                                                                               r.x1)
+        if abs(lo_edge - at) < EPS_M or abs(hi_edge - at) < EPS_M:
+            t = sorted(((lo - start) / (end - start), (hi - start) / (end - start)))
+            spans.append((max(t[0], 0.0), min(t[1], 1.0)))
+    merged: list[tuple[float, float]] = []
+    for t0, t1 in sorted(spans):
+        if merged and t0 <= merged[-1][1] + EPS_M:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], t1))
+        else:
+            merged.append((t0, t1))
+    return [(round(t0, 9), round(t1, 9)) for t0, t1 in merged]
 
 
 def _partitions(rng: np.random.Generator, cfg: OfficeGeneratorConfig,
@@ -527,13 +454,21 @@ def _partitions(rng: np.random.Generator, cfg: OfficeGeneratorConfig,
         return Wall(start, end, t, cfg.wall_height_m)  # type: ignore[arg-type]
 
     for b, kind in zip(boundaries, kinds, strict=True):
+        if kind == "none":
+            continue
         if kind == "open":
             keepouts.append(b.band(b.lo, b.hi, cfg.group_clearance_m / 2))
+        elif kind == "screen":
+            lo, hi = b.lo + cfg.screen_gap_m, b.hi - cfg.screen_gap_m
+            walls.append(replace(wall(b, lo + t / 2, hi - t / 2), height_m=cfg.screen_height_m))
+            reach = cfg.screen_gap_m + cfg.doorway_keepout_margin_m
+            keepouts += [b.band(b.lo, b.lo + reach, cfg.doorway_keepout_m),
+                         b.band(b.hi - reach, b.hi, cfg.doorway_keepout_m)]
         elif kind == "solid":
             walls.append(wall(b, b.lo, b.hi))
         else:
             margin = cfg.door_jamb_m + half_door
-            centre = _uniform_step(rng, b.lo + margin, b.hi - margin, cfg.cut_step_m)
+            centre = uniform_step(rng, b.lo + margin, b.hi - margin, cfg.cut_step_m)
             # A wall's box reaches half a thickness past its end: stop short so the gap stays clear.
             walls += [wall(b, b.lo, centre - half_door - t / 2),
                       wall(b, centre + half_door + t / 2, b.hi)]
@@ -547,7 +482,7 @@ def _interior(cfg: OfficeGeneratorConfig, rect: Rect, width: float, height: floa
     outer, inner = cfg.outer_wall_thickness_m / 2, cfg.partition_thickness_m / 2
 
     def inset(at: float, edge: float) -> float:
-        return outer if abs(at - edge) < _EPS_M else inner
+        return outer if abs(at - edge) < EPS_M else inner
 
     return Rect(rect.x0 + inset(rect.x0, 0.0), rect.y0 + inset(rect.y0, 0.0),
                 rect.x1 - inset(rect.x1, width), rect.y1 - inset(rect.y1, height))
@@ -607,7 +542,7 @@ class _Sampler:
         self.cfg = cfg
 
     def __call__(self, span: Range) -> float:
-        return _uniform_step(self.rng, span[0], span[1], self.cfg.size_step_m)
+        return uniform_step(self.rng, span[0], span[1], self.cfg.size_step_m)
 
     def chance(self, probability: float) -> bool:
         return bool(self.rng.random() < probability)
@@ -671,11 +606,13 @@ def _obstacle_group(draw: _Sampler) -> tuple[_Part, ...]:
     return (_Part(OBSTACLE, 0.0, size[1] / 2, 0, size),)
 
 
-def _room_requests(draw: _Sampler, functions: Sequence[str], room: _Room,
+def _room_requests(draw: _Sampler, functions: Sequence[str], room: Room,
                    interior: Rect) -> list[_Request]:
-    """The furniture groups wanted in one room, largest first, cabinets last."""
+    """The furniture groups wanted in one room, largest first, cabinets last (none in a void)."""
     cfg = draw.cfg
     wanted: list[_Request] = []
+    if room.is_void:
+        return wanted
     if "lounge" in functions:
         lounge = _lounge_group(draw)
         at_wall = _Request(lounge, against_wall=True,
@@ -709,10 +646,10 @@ def _room_requests(draw: _Sampler, functions: Sequence[str], room: _Room,
 
 
 def _room_functions(rng: np.random.Generator, cfg: OfficeGeneratorConfig,
-                    rooms: Sequence[_Room]) -> list[list[str]]:
+                    rooms: Sequence[Room]) -> list[list[str]]:
     """What each room is furnished as; every function appears at least once when rooms allow."""
     functions: list[list[str]] = [[] for _ in rooms]
-    usable = [i for i, room in enumerate(rooms) if not room.is_corridor]
+    usable = [i for i, room in enumerate(rooms) if not (room.is_corridor or room.is_void)]
     order = [usable[k] for k in rng.permutation(len(usable))]
     weights = np.asarray(cfg.room_function_weights, dtype=np.float64)
     for n, index in enumerate(order):
@@ -742,11 +679,11 @@ def _along(rng: np.random.Generator, cfg: OfficeGeneratorConfig, lo: float,
            hi: float) -> float | None:
     """A shift in [lo, hi]: flush with an end, or at least ``group_clearance_m`` from both ends."""
     span = hi - lo
-    if span < -_EPS_M:
+    if span < -EPS_M:
         return None
     if span < cfg.group_clearance_m:
-        return lo if span < _EPS_M else None
-    value = _uniform_step(rng, lo, hi, cfg.size_step_m)
+        return lo if span < EPS_M else None
+    value = uniform_step(rng, lo, hi, cfg.size_step_m)
     if value - lo < cfg.group_clearance_m:
         return lo
     return hi if hi - value < cfg.group_clearance_m else value
@@ -764,7 +701,7 @@ def _wall_shift(rng: np.random.Generator, cfg: OfficeGeneratorConfig, box: Rect,
         dx = room.x1 - box.x1 if turns == 1 else room.x0 - box.x0
         front_gap = (box.x0 + dx - room.x0) if turns == 1 else (room.x1 - box.x1 - dx)
         dy = _along(rng, cfg, room.y0 - box.y0, room.y1 - box.y1)
-    if dx is None or dy is None or front_gap < c - _EPS_M:
+    if dx is None or dy is None or front_gap < c - EPS_M:
         return None
     return (dx, dy)
 
@@ -777,8 +714,8 @@ def _free_shift(rng: np.random.Generator, cfg: OfficeGeneratorConfig, box: Rect,
     lo_y, hi_y = inner.y0 - box.y0, inner.y1 - box.y1
     if hi_x < lo_x or hi_y < lo_y:
         return None
-    return (_uniform_step(rng, lo_x, hi_x, cfg.size_step_m),
-            _uniform_step(rng, lo_y, hi_y, cfg.size_step_m))
+    return (uniform_step(rng, lo_x, hi_x, cfg.size_step_m),
+            uniform_step(rng, lo_y, hi_y, cfg.size_step_m))
 
 
 def _place(rng: np.random.Generator, cfg: OfficeGeneratorConfig, request: _Request, room: Rect,
@@ -836,17 +773,17 @@ class _Reach:
     """Float H x W: distance from each cell centre to the nearest occupied cell centre."""
 
 
-def _reach(cfg: OfficeGeneratorConfig, layout: Scene) -> _Reach:
+def _reach(cfg: OfficeGeneratorConfig, layout: Scene, voids: Sequence[Rect] = ()) -> _Reach:
     """Whether the open floor of ``layout`` is one region for the robot.
 
     Open floor is the floor outside walls and furniture footprints; eroded by the robot radius it
     must form one main region (other pockets at most ``max_island_area_m2``) whose swept area
     covers ``min_swept_fraction`` of the open floor around it. Pockets under a table top that its
     chairs close off are not open floor: the lidar sees them between the legs, the robot does not
-    drive there.
+    drive there. Voids (``voids``: outside an L- or U-shaped building) are not floor.
     """
     grid = GridGeometry.from_bounds(layout.bounds, cfg.raster_resolution_m)
-    open_floor = ~footprint_occupancy(layout, grid)
+    open_floor = ~footprint_occupancy(layout, grid) & ~_cells_in(grid, voids)
     cspace = configuration_space(open_floor, grid, cfg.robot_radius_m)
     count, labels = cv2.connectedComponents(cspace.astype(np.uint8), connectivity=8)
     if count < 2:
@@ -865,12 +802,22 @@ def _reach(cfg: OfficeGeneratorConfig, layout: Scene) -> _Reach:
     return _Reach(islands_small and swept_share >= cfg.min_swept_fraction, main_region, clearance)
 
 
-def _repair(cfg: OfficeGeneratorConfig, shell: Scene,
-            placed: list[_Placed]) -> tuple[list[_Placed], _Reach]:
+def _cells_in(grid: GridGeometry, rects: Sequence[Rect]) -> np.ndarray:
+    """Bool H x W: the cells whose centres lie inside one of ``rects``."""
+    xs = grid.origin_x_m + (np.arange(grid.width_cells) + 0.5) * grid.resolution_m
+    ys = grid.origin_y_m + (np.arange(grid.height_cells) + 0.5) * grid.resolution_m
+    inside = np.zeros(grid.shape, dtype=bool)
+    for r in rects:
+        inside |= (((ys > r.y0) & (ys < r.y1))[:, None] & ((xs > r.x0) & (xs < r.x1))[None, :])
+    return inside
+
+
+def _repair(cfg: OfficeGeneratorConfig, shell: Scene, placed: list[_Placed],
+            voids: Sequence[Rect] = ()) -> tuple[list[_Placed], _Reach]:
     """Take groups out (the last-placed cabinet first, then the last group) until connected."""
     placed = list(placed)
     while True:
-        reach = _reach(cfg, _with_objects(shell, placed))
+        reach = _reach(cfg, _with_objects(shell, placed), voids)
         if reach.ok:
             return placed, reach
         if not placed:
@@ -906,38 +853,41 @@ def _pick_start(rng: np.random.Generator, cfg: OfficeGeneratorConfig, scene: Sce
 # The generator
 
 
-def generate_office(seed: int, config: OfficeGeneratorConfig | None = None,
+def generate_office(seed: int | np.random.SeedSequence, config: OfficeGeneratorConfig | None = None,
                     name: str | None = None) -> Scene:
     """A procedural office; the same ``seed`` and ``config`` always give the same scene.
 
     Args:
-        seed: seed of ``numpy.random.default_rng``, the only source of randomness.
+        seed: seed of ``numpy.random.default_rng`` (an integer or a ``SeedSequence``), the only
+            source of randomness.
         config: the generator's constants; :data:`GENERATOR_PRESETS` ``["train"]`` by default.
-        name: the scene's name; ``office_<wall_style>_<seed>`` by default.
+        name: the scene's name; ``office_<wall_style>_<seed>`` by default (``office_<wall_style>``
+            for a ``SeedSequence``).
 
     Returns:
         A scene that passes :func:`rasls.scene.loader.check_scene`, with connected free floor.
     """
     cfg = config or GENERATOR_PRESETS["train"]
     rng = np.random.default_rng(seed)
-    name = name or f"office_{cfg.wall_style}_{seed}"
-    width, height = (_uniform_step(rng, *cfg.side_m, cfg.side_step_m) for _ in range(2))
+    name = name or (f"office_{cfg.wall_style}_{seed}" if isinstance(seed, int)
+                    else f"office_{cfg.wall_style}")
+    width, height = (uniform_step(rng, *cfg.side_m, cfg.side_step_m) for _ in range(2))
     rooms, kinds, boundaries = _layout(rng, cfg, width, height)
     partitions = _partitions(rng, cfg, boundaries, kinds)
     shell = Scene(name=name, bounds=((0.0, 0.0), (width, height)),
-                  walls=(*_outer_walls(cfg, width, height), *partitions.walls), objects=(),
+                  walls=(*_outer_walls(cfg, width, height, rooms), *partitions.walls), objects=(),
                   robot_start=RobotStart(width / 2, height / 2))
     placed = _furnish(rng, cfg, rooms, partitions.keepouts, width, height)
-    placed, reach = _repair(cfg, shell, placed)
+    placed, reach = _repair(cfg, shell, placed, [r.rect for r in rooms if r.is_void])
     return _pick_start(rng, cfg, _with_objects(shell, placed), reach)
 
 
 def _layout(rng: np.random.Generator, cfg: OfficeGeneratorConfig, width: float,
-            height: float) -> tuple[list[_Room], list[str], list[_Boundary]]:
+            height: float) -> tuple[list[Room], list[str], list[_Boundary]]:
     """Rooms, and how each shared boundary is built, drawn until all rooms connect."""
     for _ in range(cfg.layout_attempts):
         rooms = [replace(room, rect=room.rect.snapped())
-                 for room in _TILINGS[cfg.wall_style](rng, cfg, width, height)]
+                 for room in TILINGS[cfg.wall_style](rng, cfg, width, height)]
         boundaries = _boundaries(rooms)
         kinds = _connect(rng, cfg, rooms, boundaries)
         if kinds is not None:
@@ -946,7 +896,7 @@ def _layout(rng: np.random.Generator, cfg: OfficeGeneratorConfig, width: float,
                        f"{cfg.layout_attempts} attempts; widen room_side_m or side_m")
 
 
-def _furnish(rng: np.random.Generator, cfg: OfficeGeneratorConfig, rooms: Sequence[_Room],
+def _furnish(rng: np.random.Generator, cfg: OfficeGeneratorConfig, rooms: Sequence[Room],
              keepouts: Sequence[Rect], width: float, height: float) -> list[_Placed]:
     """Furniture groups for every room, placed one by one.
 
@@ -961,7 +911,8 @@ def _furnish(rng: np.random.Generator, cfg: OfficeGeneratorConfig, rooms: Sequen
     wanted = [_room_requests(draw, functions, room, interior)
               for room, interior, functions in zip(rooms, interiors,
                                                    _room_functions(rng, cfg, rooms), strict=True)]
-    by_area = sorted((k for k, room in enumerate(rooms) if not room.is_corridor),
+    by_area = sorted((k for k, room in enumerate(rooms)
+                      if not (room.is_corridor or room.is_void)),
                      key=lambda k: -interiors[k].area)
     placed: list[_Placed] = []
     for rank in range(max(map(len, wanted), default=0)):

@@ -23,21 +23,30 @@ from rasls.config import (
     require_positive,
 )
 from rasls.env.chain import ChainConfig
+from rasls.scene.procedural import ProceduralConfig
 
 
 @dataclass(frozen=True)
 class EnvSection:
-    train_scenes: str = "train"
+    train_scenes: str = "procedural"
+    """A scene source name or path (see :func:`rasls.scene.resolve.resolve_scenes`)."""
     eval_scenes: str = "val"
     world: dict = field(default_factory=dict)
     chain: dict = field(default_factory=dict)
+    procedural: dict = field(default_factory=dict)
+    """:class:`rasls.scene.procedural.ProceduralConfig` fields: ``layouts``, ``size_m``,
+    ``density``; what ``procedural`` scenes draw."""
 
     def __post_init__(self) -> None:
-        self.world_config()  # validates
+        world = self.world_config()  # validates
         self.chain_config()
+        self.procedural_config().check_map(world.mapping.map_size_m, "env.procedural")
 
     def world_config(self) -> WorldConfig:
         return from_mapping(WorldConfig, self.world, "env.world")
+
+    def procedural_config(self) -> ProceduralConfig:
+        return ProceduralConfig.from_mapping(self.procedural, "env.procedural")
 
     def chain_config(self) -> ChainConfig:
         return from_mapping(ChainConfig, self.chain, "env.chain")
