@@ -66,7 +66,40 @@ from torch import Tensor
 from torchrl.objectives import DiscreteSACLoss
 from torchrl.objectives.utils import ValueEstimators
 
-__all__ = ["MaskedDiscreteSACLoss", "make_masked_sac_loss"]
+__all__ = [
+    "MaskedDiscreteSACLoss",
+    "make_masked_sac_loss",
+    "masked_policy",
+    "per_sample_target_entropy",
+]
+
+
+def masked_policy(logits: Tensor, mask: Tensor) -> tuple[Tensor, Tensor]:
+    """``(probs, log_probs)`` of ``logits [..., K]`` renormalised over the valid slots of
+    ``mask`` (bool ``[..., K]``): both exactly 0 on invalid slots, finite everywhere, no gradient
+    through invalid slots (an all-False mask, as on a terminal next state, gives finite zeros).
+
+    Example:
+        >>> probs, log_probs = masked_policy(torch.zeros(3), torch.tensor([True, True, False]))
+        >>> probs, log_probs
+        (tensor([0.5000, 0.5000, 0.0000]), tensor([-0.6931, -0.6931,  0.0000]))
+    """
+    # A finite fill: exp() underflows to exactly 0, log_softmax stays finite.
+    logits = logits.masked_fill(~mask, torch.finfo(logits.dtype).min)
+    log_probs = torch.where(mask, logits.log_softmax(-1), 0.0)
+    return torch.where(mask, log_probs.exp(), 0.0), log_probs
+
+
+def per_sample_target_entropy(mask: Tensor, weight: float,
+                              dtype: torch.dtype = torch.float32) -> Tensor:
+    """``weight * log(n_valid)`` ``[...]`` for the action ``mask`` ``[..., K]``: the entropy
+    target of each sample (0 when one action or none is valid).
+
+    Example:
+        >>> per_sample_target_entropy(torch.tensor([[True, True], [True, False]]), 0.5)
+        tensor([0.3466, 0.0000])
+    """
+    return weight * mask.sum(-1).clamp_min(1).to(dtype).log()
 
 
 class MaskedDiscreteSACLoss(DiscreteSACLoss):
@@ -170,12 +203,7 @@ class MaskedDiscreteSACLoss(DiscreteSACLoss):
             self.actor_network, preserve_module_state=False
         ):
             dist = self.actor_network.get_dist(tensordict.clone(False))
-        logits = dist.logits
-        # A finite fill: exp() underflows to exactly 0, log_softmax stays finite.
-        logits = logits.masked_fill(~mask, torch.finfo(logits.dtype).min)
-        log_probs = torch.where(mask, logits.log_softmax(-1), 0.0)
-        probs = torch.where(mask, log_probs.exp(), 0.0)
-        return probs, log_probs
+        return masked_policy(dist.logits, mask)
 
     def _masked_min_q(
         self, tensordict: TensorDictBase, params: TensorDictBase, mask: Tensor
@@ -200,8 +228,8 @@ class MaskedDiscreteSACLoss(DiscreteSACLoss):
         """The entropy target of each sample ``[...]`` for the current-state ``mask`` ``[..., K]``:
         ``target_entropy_weight * log(n_valid)`` in "auto" mode, else the fixed target."""
         if self.per_sample_target_entropy:
-            n_valid = mask.sum(-1).clamp_min(1).to(self.target_entropy.dtype)
-            return self.target_entropy_weight * n_valid.log()
+            return per_sample_target_entropy(mask, self.target_entropy_weight,
+                                             self.target_entropy.dtype)
         return self.target_entropy.expand(mask.shape[:-1])
 
     # ---------------------------------------------------------------- losses

@@ -101,7 +101,9 @@ def linear_out(params, obs: torch.Tensor) -> torch.Tensor:
 
 
 def test_exports_and_helper() -> None:
-    assert set(rasls.losses.__all__) == {"MaskedDiscreteSACLoss", "make_masked_sac_loss"}
+    assert set(rasls.losses.__all__) == {
+        "MaskedDiscreteSACLoss", "SharedTrunkSACLoss", "make_masked_sac_loss", "masked_policy",
+        "per_sample_target_entropy"}
     k = 3
     loss = make_masked_sac_loss(make_actor(k), make_qvalue(k), k, gamma=0.9, alpha_init=2.0)
     assert isinstance(loss, MaskedDiscreteSACLoss) and isinstance(loss, DiscreteSACLoss)

@@ -7,6 +7,8 @@ import math
 
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from tensordict import TensorDict
 from torchrl.data import Categorical
 from torchrl.envs.utils import ExplorationType, set_exploration_type
@@ -18,6 +20,7 @@ from rasls.models import (
     OBSERVATION_KEYS,
     PRESETS,
     ModelConfig,
+    SharedActorCritic,
     export_greedy_policy,
     make_actor,
     make_greedy_policy,
@@ -26,7 +29,8 @@ from rasls.models import (
     policy_forward_ms,
     random_observation,
 )
-from rasls.models.attention import DecoderLayer, NeighbourhoodAttentionLayer
+from rasls.models.attention import DecoderLayer, GraphBackbone, NeighbourhoodAttentionLayer
+from rasls.models.config import ATTENTION_KINDS
 
 N, K, F = 40, 6, 5
 SMALL = ModelConfig(embed_dim=16, num_layers=2, num_heads=2, ff_multiplier=2)
@@ -47,10 +51,12 @@ def one_thread():
     torch.set_num_threads(previous)
 
 
-@pytest.fixture(scope="module")
-def nets():
+@pytest.fixture(scope="module", params=ATTENTION_KINDS)
+def nets(request):
+    """The actor and critic, once with each form of the encoder's attention."""
     torch.manual_seed(0)
-    return make_actor(SMALL, F, K), make_qvalue(SMALL, F, K)
+    config = dataclasses.replace(SMALL, attention=request.param)
+    return make_actor(config, F, K), make_qvalue(config, F, K)
 
 
 def outputs(nets, td: TensorDict) -> tuple[torch.Tensor, torch.Tensor]:
@@ -464,6 +470,8 @@ def test_presets_build_and_run() -> None:
     ({"ff_multiplier": 0}, "ff_multiplier"),
     ({"logit_clip": -1.0}, "logit_clip"),
     ({"logit_clip": float("nan")}, "logit_clip"),
+    ({"attention": "sparse"}, "attention"),
+    ({"attention_bucket_samples": 0}, "attention_bucket_samples"),
 ])
 def test_model_config_rejects_bad_values(kwargs, field) -> None:
     with pytest.raises(ValueError, match=field):
@@ -532,3 +540,75 @@ def test_network_keys_are_the_observation_keys_without_the_action_mask(nets) -> 
 
 def test_policy_forward_ms_is_positive() -> None:
     assert policy_forward_ms("cpu", num_nodes=60, k=K, num_features=F, repeats=2) > 0
+
+
+# ------------------------------------------------------------ dense and gather forms
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), batch=st.integers(1, 5), num_nodes=st.integers(2, 60),
+       active_fraction=st.floats(0.05, 1.0), edge_fraction=st.floats(0.0, 1.0))
+def test_dense_and_gather_attention_compute_the_same_function(
+        seed, batch, num_nodes, active_fraction, edge_fraction) -> None:
+    """Any observation (duplicate slots, isolated nodes, one active node) gives the same state
+    and slot keys with both forms, including under bucketing of the batch."""
+    torch.manual_seed(seed)
+    dense = GraphBackbone(dataclasses.replace(SMALL, attention_bucket_samples=2), F)
+    gather = GraphBackbone(dataclasses.replace(SMALL, attention="gather"), F)
+    gather.load_state_dict(dense.state_dict())
+    td = random_observation(num_nodes, K, F, (batch,), active_fraction=active_fraction,
+                            edge_fraction=edge_fraction,
+                            generator=torch.Generator().manual_seed(seed))
+    inputs = [td[key] for key in NETWORK_KEYS]
+    with torch.no_grad():
+        for a, b in zip(dense.encode(*inputs), gather.encode(*inputs), strict=True):
+            assert torch.allclose(a, b, atol=1e-5), float((a - b).abs().max())
+
+
+def test_dense_attention_gradients_equal_the_gather_forms() -> None:
+    torch.manual_seed(3)
+    dense = GraphBackbone(SMALL, F)
+    gather = GraphBackbone(dataclasses.replace(SMALL, attention="gather"), F)
+    gather.load_state_dict(dense.state_dict())
+    td = obs((4,), seed=5)
+    for net in (dense, gather):
+        state, keys = net.encode(*(td[key] for key in NETWORK_KEYS))
+        (state.square().sum() + keys.sin().sum()).backward()
+    for (name, p), q in zip(dense.named_parameters(), gather.parameters(), strict=True):
+        assert torch.allclose(p.grad, q.grad, atol=1e-4), name
+
+
+def test_a_policy_file_of_the_gather_form_loads_into_the_dense_form() -> None:
+    """Same parameters, same outputs: files written before the dense form load unchanged."""
+    old = make_actor(dataclasses.replace(SMALL, attention="gather"), F, K)
+    new = make_actor(SMALL, F, K)
+    new.load_state_dict(old.state_dict())
+    td = obs((3,), seed=9)
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        assert torch.allclose(old(td.clone())["logits"], new(td.clone())["logits"], atol=1e-5)
+
+
+# ------------------------------------------------------------------ shared trunk
+def test_shared_actor_critic_shares_one_encoder() -> None:
+    torch.manual_seed(0)
+    net = SharedActorCritic(SMALL, F)
+    assert net.actor.backbone is net.backbone
+    actor_ids = {id(p) for p in net.actor_parameters()}
+    critic_ids = {id(p) for p in net.critic_parameters()}
+    assert not actor_ids & critic_ids
+    assert actor_ids | critic_ids == {id(p) for p in net.parameters()}
+    td = obs((3,), seed=2)
+    state, keys = net.encode(*(td[key] for key in NETWORK_KEYS))
+    logits = net.actor(*(td[key] for key in NETWORK_KEYS))
+    assert torch.allclose(net.actor.logits_from(state, keys), logits)
+    q = net.critic(state, keys)
+    assert q.shape == (2, 3, K) and not torch.equal(q[0], q[1])
+    # Each head is the per-slot MLP of QValueNet on [state, slot key].
+    head = net.critic.heads[1]
+    expected = head(torch.cat([state[2].expand(K, -1), keys[2]], -1)).squeeze(-1)
+    assert torch.allclose(q[1, 2], expected)
+
+
+def test_the_actor_of_a_shared_network_is_a_policy_file_actor() -> None:
+    """The collector's policy and the saved actor have the parameter names of make_actor."""
+    net = SharedActorCritic(SMALL, F)
+    assert set(net.actor.state_dict()) == set(make_actor(SMALL, F, K).module[0].module
+                                             .state_dict())

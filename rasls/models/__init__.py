@@ -13,7 +13,13 @@ Example:
     (torch.Size([4]), torch.Size([4, 20]))
 """
 
-from rasls.models.attention import GraphBackbone, PointerActorNet, QValueNet
+from rasls.models.attention import (
+    GraphBackbone,
+    PointerActorNet,
+    QValueNet,
+    SharedActorCritic,
+    TwinQHeads,
+)
 from rasls.models.config import PRESETS, ModelConfig, model_config
 from rasls.models.observations import NETWORK_KEYS, OBSERVATION_KEYS, random_observation
 from rasls.models.policy import (
@@ -37,6 +43,8 @@ __all__ = [
     "ModelConfig",
     "PointerActorNet",
     "QValueNet",
+    "SharedActorCritic",
+    "TwinQHeads",
     "export_greedy_policy",
     "load_policy",
     "make_actor",

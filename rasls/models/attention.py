@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 
 from rasls.models.config import ModelConfig
@@ -45,6 +46,8 @@ __all__ = [
     "NeighbourhoodAttentionLayer",
     "PointerActorNet",
     "QValueNet",
+    "SharedActorCritic",
+    "TwinQHeads",
 ]
 
 
@@ -128,6 +131,27 @@ class NeighbourhoodAttentionLayer(_FoldedAttention):
         mixed = torch.bmm(weights.permute(1, 2, 0), gathered)  # [M, h, d]
         return self._residual(x, self._attended(mixed).view(b, n, d))
 
+    def forward_dense(self, x: Tensor, slot_bias: Tensor) -> Tensor:
+        """The same layer on a padded per-sample layout: ``x`` ``float [B, A, d]``,
+        ``slot_bias`` ``float [B, 1, A, A]``: ``log`` of how often row ``i``'s slot list holds
+        row ``j`` (``-inf`` where it does not; every row holds at least its own column).
+        Returns ``float [B, A, d]``.
+
+        The slot lists become an additive adjacency bias and the attention one fused
+        ``scaled_dot_product_attention`` over all ``A`` rows of a sample: ``O(A^2 d)`` work in
+        large matrix products instead of ``O(A k d)`` in gathers and tiny per-row products,
+        which is several times faster on a CPU for the graphs of an office (a few hundred
+        active nodes) and gives the same result as :meth:`forward` for the same slot sets.
+        """
+        b, a, d = x.shape
+        h, hd = self.num_heads, self.head_dim
+        y = self.norm_attn(x)
+        q = self.query(y).view(b, a, h, hd).transpose(1, 2)  # [B, h, A, hd]
+        k = self.key(y).view(b, a, h, hd).transpose(1, 2)
+        v = self.value(y).view(b, a, h, hd).transpose(1, 2)
+        attended = F.scaled_dot_product_attention(q, k, v, attn_mask=slot_bias)
+        return self._residual(x, attended.transpose(1, 2).reshape(b, a, d))
+
 
 class DecoderLayer(_FoldedAttention):
     """Pre-norm multi-head attention of one query per sample over all active nodes.
@@ -157,13 +181,44 @@ class DecoderLayer(_FoldedAttention):
         return self._residual(query, self._attended(mixed))
 
 
+def _slot_bias(columns: Tensor, rows: int, dtype: torch.dtype) -> Tensor:
+    """The additive attention bias ``[B, A, A]`` of slot lists ``columns [B, A, S]`` (row
+    indices in ``[0, A]``, ``A`` for an invalid slot): ``log`` of how often row ``i`` lists
+    row ``j``, ``-inf`` for the rows it does not list. A node listed twice so weighs twice,
+    as in the gather form."""
+    b, a, _ = columns.shape
+    ordered = columns.sort(dim=-1).values
+    repeated = (ordered[..., 1:] == ordered[..., :-1]) & (ordered[..., 1:] < rows)
+    if repeated.any():  # rare: count, and take logs (costly on [B, A, A])
+        counts = torch.zeros(b, a, rows + 1, dtype=dtype, device=columns.device)
+        counts.scatter_add_(2, columns, torch.ones_like(columns, dtype=dtype))
+        return counts[..., :rows].log()
+    bias = torch.full((b, a, rows + 1), float("-inf"), dtype=dtype, device=columns.device)
+    return bias.scatter_(2, columns, 0.0)[..., :rows]
+
+
 class GraphBackbone(nn.Module):
     """Embedding, neighbourhood-attention encoder and current-node decoder.
 
     ``forward(node_features, node_mask, neighbors, neighbor_mask, current_node)`` takes
     flattened inputs (``[B, N, F]``, ``[B, N]``, ``[B, N, k]``, ``[B, N, k]``, ``[B]``) and
     returns ``(state, slot_keys)``: ``float [B, 2 d]`` (decoder context and current node
-    embedding) and ``float [B, k, d]`` (encoded embeddings of ``neighbors[current_node]``).
+    embedding) and ``float [B, k, d]`` (encoded embeddings of ``neighbors[current_node]``; zero
+    for a slot whose node is inactive).
+
+    ``config.attention`` picks how the encoder computes the same function:
+
+    - ``"dense"`` (default): each sample's active nodes on a padded ``[B, A, d]`` layout
+      (``A`` = the most active nodes of any sample in the batch), the slot lists as a boolean
+      ``[A, A]`` adjacency mask, one fused masked attention per layer
+      (:meth:`NeighbourhoodAttentionLayer.forward_dense`); a batch larger than
+      ``config.attention_bucket_samples`` is sorted by active nodes and padded bucket by
+      bucket;
+    - ``"gather"``: the active rows of the whole batch as one list, each row's slots gathered
+      (:meth:`NeighbourhoodAttentionLayer.forward`).
+
+    Under ``torch.export`` or ``vmap`` (which cannot trace a data-dependent shape) both run the
+    gather form on all ``N`` rows, inactive ones computed and zeroed.
     """
 
     def __init__(self, config: ModelConfig, num_features: int) -> None:
@@ -174,12 +229,21 @@ class GraphBackbone(nn.Module):
         d = config.embed_dim
         self.num_features = num_features
         self.num_heads = config.num_heads
+        self.attention = config.attention
+        self.bucket_samples = config.attention_bucket_samples
         self.embed = nn.Linear(num_features, d)
         self.layers = nn.ModuleList(
             NeighbourhoodAttentionLayer(d, config.num_heads, config.ff_multiplier)
             for _ in range(config.num_layers))
         self.norm_out = nn.LayerNorm(d)
         self.decoder = DecoderLayer(d, config.num_heads, config.ff_multiplier)
+
+    def encode(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
+               neighbor_mask: Tensor, current_node: Tensor) -> tuple[Tensor, Tensor]:
+        """:meth:`forward` on observations with any leading batch shape (``node_features
+        [*B, N, F]``, ..., ``current_node [*B, 1]``), flattened to one batch dimension."""
+        _, flat = _flatten(node_features, node_mask, neighbors, neighbor_mask, current_node)
+        return self(*flat)
 
     def _can_compact(self, node_features: Tensor) -> bool:
         """Whether the encoder may run on the active rows alone (a data-dependent shape, which
@@ -191,53 +255,130 @@ class GraphBackbone(nn.Module):
     def forward(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
                 neighbor_mask: Tensor, current_node: Tensor) -> tuple[Tensor, Tensor]:
         b, n, _ = node_features.shape
-        k = neighbors.shape[-1]
-        device = node_features.device
-        batch = torch.arange(b, device=device)
-        nodes = torch.arange(n, device=device)
-        is_current = nodes.unsqueeze(0) == current_node.unsqueeze(-1)  # [B, N]
-        active = node_mask | is_current
-
-        # Slot lists: the node itself, then its k slots; invalid slots point at the node.
-        self_index = nodes.view(1, n, 1).expand(b, n, 1)
+        nodes = torch.arange(n, device=node_features.device)
+        active = node_mask | (nodes.unsqueeze(0) == current_node.unsqueeze(-1))  # [B, N]
+        if self.attention == "dense" and self._can_compact(node_features):
+            return self._dense_buckets(node_features, active, neighbors, neighbor_mask,
+                                       current_node)
+        # A slot is valid when its edge exists and both of its nodes are active.
         valid = neighbor_mask & active.unsqueeze(-1)
-        safe = torch.where(valid, neighbors, self_index)
-        valid = valid & active.gather(1, safe.reshape(b, n * k)).view(b, n, k)
-        m, s = b * n, k + 1
-        slots = (torch.cat([self_index, safe], dim=-1) + (batch * n).view(b, 1, 1)).view(m, s)
-        valid_slots = torch.cat([torch.ones_like(valid[..., :1]), valid], dim=-1).view(m, s)
-        slot_bias = torch.where(valid_slots.t(), 0.0, float("-inf")).to(
-            node_features.dtype).unsqueeze(-1)  # [S, M, 1], slot-major
+        safe = torch.where(valid, neighbors, nodes.view(1, n, 1))
+        valid = valid & active.gather(1, safe.reshape(b, n * neighbors.shape[-1])).view_as(valid)
+        x = (self._encode_gather_compact if self._can_compact(node_features)
+             else self._encode_gather_fixed)(node_features, active, safe, valid)
+        return self._decode(x, nodes.unsqueeze(0).expand(b, n), active, active, neighbors,
+                            current_node)
 
-        if self._can_compact(node_features):
-            # Only active rows: inactive nodes are never read by an active one, so the encoder
-            # runs on the active nodes of the whole batch as one list (same result, and much
-            # cheaper: a 10 m office on a 16 m map activates at most a third of the lattice).
-            rows = active.reshape(-1).nonzero().squeeze(-1)  # [A]
-            position = torch.full((m,), -1, dtype=torch.int64, device=device)
-            position[rows] = torch.arange(rows.numel(), device=device)
-            compact_slots = position[slots[rows]]  # valid slots point at active rows
-            compact_bias = slot_bias[:, rows]
-            x = self.embed(node_features.reshape(m, -1)[rows]).unsqueeze(0)
-            for layer in self.layers:
-                x = layer(x, compact_slots, compact_bias)
-            x = x.new_zeros(m, x.shape[-1]).index_copy(0, rows, self.norm_out(x[0]))
-            x = x.view(b, n, -1)
-        else:  # under torch.export or vmap: fixed shapes, inactive rows computed and zeroed
-            x = self.embed(node_features)
-            x = torch.where(active.unsqueeze(-1), x, 0.0)
-            for layer in self.layers:
-                x = layer(x, slots, slot_bias)
-            x = torch.where(active.unsqueeze(-1), self.norm_out(x), 0.0)
+    def _dense_buckets(self, node_features: Tensor, active: Tensor, neighbors: Tensor,
+                       neighbor_mask: Tensor, current_node: Tensor) -> tuple[Tensor, Tensor]:
+        """The dense form, samples sorted by their active nodes and padded bucket by bucket,
+        so that a batch of mixed graph sizes does not pad every sample to the largest."""
+        b = node_features.shape[0]
+        if b <= self.bucket_samples:
+            x, row_of, present = self._encode_dense(node_features, active, neighbors,
+                                                    neighbor_mask)
+            return self._decode(x, row_of, present, active, neighbors, current_node)
+        order = active.sum(1).argsort()
+        parts = [self._dense_buckets(node_features[rows], active[rows], neighbors[rows],
+                                     neighbor_mask[rows], current_node[rows])
+                 for rows in order.split(self.bucket_samples)]
+        inverse = torch.empty_like(order)
+        inverse[order] = torch.arange(b, device=order.device)
+        state = torch.cat([p[0] for p in parts])[inverse]
+        return state, torch.cat([p[1] for p in parts])[inverse]
 
-        current_embedding = x[batch, current_node]  # [B, d]
-        node_bias = torch.where(active, 0.0, float("-inf")).to(x.dtype).unsqueeze(-1)
+    def _decode(self, x: Tensor, row_of: Tensor, present: Tensor, active: Tensor,
+                neighbors: Tensor, current_node: Tensor) -> tuple[Tensor, Tensor]:
+        """The decoder and the current node's slot keys from the encoded rows ``x [B, R, d]``
+        (``row_of [B, N]``: the row of each active node; ``present [B, R]``: rows of active
+        nodes; ``active [B, N]``)."""
+        b, n = active.shape
+        batch = torch.arange(b, device=x.device)
+        # x: [B, R, d] with R rows per sample; row_of[b, node] is the row of an active node.
+        current_embedding = x[batch, row_of[batch, current_node]]  # [B, d]
+        node_bias = torch.where(present, 0.0, float("-inf")).to(x.dtype).unsqueeze(-1)
         context = self.decoder(current_embedding, x, node_bias)
         state = torch.cat([context, current_embedding], dim=-1)
         slots = neighbors[batch, current_node]  # [B, k]
         slots = torch.where((slots >= 0) & (slots < n), slots, current_node.unsqueeze(-1))
-        slot_keys = x[batch.unsqueeze(-1), slots]  # [B, k, d]
+        padded = torch.cat([x, x.new_zeros(b, 1, x.shape[-1])], dim=1)  # row R: zeros
+        slot_rows = torch.where(active[batch.unsqueeze(-1), slots],
+                                row_of[batch.unsqueeze(-1), slots], x.shape[1])
+        slot_keys = padded[batch.unsqueeze(-1), slot_rows]  # [B, k, d]
         return state, slot_keys
+
+    def _encode_dense(self, node_features: Tensor, active: Tensor, neighbors: Tensor,
+                      neighbor_mask: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """The encoder on a padded layout of each sample's active nodes (lattice order).
+
+        Returns ``x [B, A, d]``, ``row_of [B, N]`` (the row of each node, ``A`` for an
+        inactive one) and ``present [B, A]`` (rows that hold an active node; the others are
+        padding, never read by a present row)."""
+        b, n, k = neighbors.shape
+        counts = active.sum(1)
+        a = int(counts.max())
+        rows = torch.argsort((~active).to(torch.int8), dim=1, stable=True)[:, :a]  # [B, A]
+        index = torch.arange(a, device=active.device).unsqueeze(0)
+        present = index < counts.unsqueeze(1)
+        row_of = torch.full((b, n), a, dtype=torch.int64, device=active.device)
+        row_of.scatter_(1, rows, torch.where(present, index, a))
+        # Slot lists on the rows: the row itself, then the rows of its valid slots (an edge
+        # of an active node to an active node; row_of is A for an inactive one).
+        edge = neighbor_mask.gather(1, rows.unsqueeze(-1).expand(b, a, k)) \
+            & present.unsqueeze(-1)
+        slot_nodes = torch.where(edge, neighbors.gather(1, rows.unsqueeze(-1).expand(b, a, k)),
+                                 0)
+        columns = torch.where(edge, row_of.gather(1, slot_nodes.view(b, a * k)).view(b, a, k),
+                              a)
+        columns = torch.cat([index.expand(b, a).unsqueeze(-1), columns], dim=-1)
+        features = node_features.gather(
+            1, rows.unsqueeze(-1).expand(b, a, node_features.shape[-1]))
+        # Padding rows hold inactive nodes: zero them, since a zero attention weight times a
+        # non-finite value is still NaN.
+        features = torch.where(present.unsqueeze(-1), features, 0.0)
+        bias = _slot_bias(columns, a, features.dtype).unsqueeze(1)  # [B, 1, A, A]
+        x = self.embed(features)
+        for layer in self.layers:
+            x = layer.forward_dense(x, bias)
+        return self.norm_out(x), row_of, present
+
+    def _slot_lists(self, active: Tensor, safe: Tensor, valid: Tensor) -> tuple[Tensor, Tensor]:
+        """``slots [B N, k + 1]`` (the node itself, then its slots, batch offsets included) and
+        ``slot_bias [k + 1, B N, 1]`` (0 on valid slots, ``-inf`` on masked ones)."""
+        b, n, k = safe.shape
+        self_index = torch.arange(n, device=safe.device).view(1, n, 1).expand(b, n, 1)
+        offsets = (torch.arange(b, device=safe.device) * n).view(b, 1, 1)
+        slots = (torch.cat([self_index, safe], dim=-1) + offsets).view(b * n, k + 1)
+        valid_slots = torch.cat([torch.ones_like(valid[..., :1]), valid], dim=-1)
+        slot_bias = torch.where(valid_slots.view(b * n, k + 1).t(), 0.0, float("-inf"))
+        return slots, slot_bias.unsqueeze(-1)
+
+    def _encode_gather_compact(self, node_features: Tensor, active: Tensor, safe: Tensor,
+                               valid: Tensor) -> Tensor:
+        """The encoder on the active rows of the whole batch as one list (inactive nodes are
+        never read by an active one); ``[B, N, d]``, zeros on inactive rows."""
+        b, n, _ = safe.shape
+        m = b * n
+        slots, slot_bias = self._slot_lists(active, safe, valid)
+        rows = active.reshape(-1).nonzero().squeeze(-1)  # [R]
+        position = torch.full((m,), -1, dtype=torch.int64, device=safe.device)
+        position[rows] = torch.arange(rows.numel(), device=safe.device)
+        x = self.embed(node_features.reshape(m, -1)[rows]).unsqueeze(0)
+        compact_slots, compact_bias = position[slots[rows]], slot_bias[:, rows].to(x.dtype)
+        for layer in self.layers:
+            x = layer(x, compact_slots, compact_bias)
+        x = x.new_zeros(m, x.shape[-1]).index_copy(0, rows, self.norm_out(x[0]))
+        return x.view(b, n, -1)
+
+    def _encode_gather_fixed(self, node_features: Tensor, active: Tensor, safe: Tensor,
+                             valid: Tensor) -> Tensor:
+        """The encoder on all ``N`` rows (fixed shapes, for export and vmap); ``[B, N, d]``,
+        zeros on inactive rows."""
+        slots, slot_bias = self._slot_lists(active, safe, valid)
+        x = torch.where(active.unsqueeze(-1), self.embed(node_features), 0.0)
+        for layer in self.layers:
+            x = layer(x, slots, slot_bias.to(x.dtype))
+        return torch.where(active.unsqueeze(-1), self.norm_out(x), 0.0)
 
 
 def _flatten(node_features: Tensor, node_mask: Tensor, neighbors: Tensor, neighbor_mask: Tensor,
@@ -270,6 +411,9 @@ def _flatten(node_features: Tensor, node_mask: Tensor, neighbors: Tensor, neighb
 class PointerActorNet(nn.Module):
     """Actor network: unnormalised ``logits`` ``float32 [*B, k]`` over the current node's slots.
 
+    ``backbone`` shares an existing :class:`GraphBackbone` (the trunk of
+    :class:`SharedActorCritic`); by default the actor has its own.
+
     Example:
         >>> from rasls.models.config import ModelConfig
         >>> from rasls.models.observations import random_observation
@@ -282,25 +426,98 @@ class PointerActorNet(nn.Module):
     in_keys: tuple[str, ...] = (
         "node_features", "node_mask", "neighbors", "neighbor_mask", "current_node")
 
-    def __init__(self, config: ModelConfig, num_features: int) -> None:
+    def __init__(self, config: ModelConfig, num_features: int,
+                 backbone: GraphBackbone | None = None) -> None:
         super().__init__()
         d = config.embed_dim
-        self.backbone = GraphBackbone(config, num_features)
+        self.backbone = backbone if backbone is not None else GraphBackbone(config, num_features)
         self.query = nn.Linear(2 * d, d)
         self.key = nn.Linear(d, d)
         self.scale = 1.0 / math.sqrt(d)
         self.logit_clip = float(config.logit_clip)
 
-    def forward(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
-                neighbor_mask: Tensor, current_node: Tensor) -> Tensor:
-        batch_shape, flat = _flatten(node_features, node_mask, neighbors, neighbor_mask,
-                                     current_node)
-        state, slot_keys = self.backbone(*flat)
+    def head_parameters(self) -> list[nn.Parameter]:
+        """The pointer's own parameters (not the backbone's)."""
+        return [*self.query.parameters(), *self.key.parameters()]
+
+    def logits_from(self, state: Tensor, slot_keys: Tensor) -> Tensor:
+        """``logits [B, k]`` from the backbone's ``state [B, 2 d]`` and ``slot_keys [B, k, d]``."""
         q = self.query(state).unsqueeze(-1)  # [B, d, 1]
         scores = torch.bmm(self.key(slot_keys), q).squeeze(-1) * self.scale  # [B, k]
         if self.logit_clip > 0:
             scores = self.logit_clip * torch.tanh(scores)
+        return scores
+
+    def forward(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
+                neighbor_mask: Tensor, current_node: Tensor) -> Tensor:
+        batch_shape, flat = _flatten(node_features, node_mask, neighbors, neighbor_mask,
+                                     current_node)
+        scores = self.logits_from(*self.backbone(*flat))
         return scores.reshape(*batch_shape, scores.shape[-1])
+
+
+class TwinQHeads(nn.Module):
+    """``num_q`` critic heads on one backbone's output: ``[num_q, B, k]`` Q-values, one per slot.
+
+    Each head maps ``[state, slot key]`` (``3 d``) through ``Linear(3 d, d) - ReLU -
+    Linear(d, 1)``, the head of :class:`QValueNet`; the heads differ only by their weights.
+    """
+
+    def __init__(self, config: ModelConfig, num_q: int = 2) -> None:
+        super().__init__()
+        d = config.embed_dim
+        self.heads = nn.ModuleList(
+            nn.Sequential(nn.Linear(3 * d, d), nn.ReLU(), nn.Linear(d, 1)) for _ in range(num_q))
+
+    def forward(self, state: Tensor, slot_keys: Tensor) -> Tensor:
+        pairs = torch.cat([state.unsqueeze(1).expand(-1, slot_keys.shape[1], -1), slot_keys],
+                          dim=-1)  # [B, k, 3 d]
+        return torch.stack([head(pairs).squeeze(-1) for head in self.heads])
+
+
+class SharedActorCritic(nn.Module):
+    """One graph encoder (:class:`GraphBackbone`) with the pointer actor and twin Q heads on it.
+
+    ``actor`` is a :class:`PointerActorNet` whose backbone *is* ``backbone`` (the policy the
+    collector runs, and what a policy file stores); ``critic`` the :class:`TwinQHeads`.
+    :meth:`encode` runs the backbone once for both heads. The critic's loss trains the
+    backbone; the actor's loss trains only the pointer (:meth:`actor_parameters`), on detached
+    features, as in SAC from images (SAC-AE, DrQ).
+
+    Example:
+        >>> from rasls.models.config import ModelConfig
+        >>> from rasls.models.observations import random_observation
+        >>> obs = random_observation(num_nodes=30, k=6, num_features=4, batch_shape=(3,))
+        >>> net = SharedActorCritic(ModelConfig(embed_dim=16, num_layers=1, num_heads=2), 4)
+        >>> state, slot_keys = net.encode(*(obs[key] for key in net.in_keys))
+        >>> net.actor.logits_from(state, slot_keys).shape, net.critic(state, slot_keys).shape
+        (torch.Size([3, 6]), torch.Size([2, 3, 6]))
+        >>> net.actor.backbone is net.backbone
+        True
+    """
+
+    in_keys: tuple[str, ...] = PointerActorNet.in_keys
+
+    def __init__(self, config: ModelConfig, num_features: int, num_q: int = 2) -> None:
+        super().__init__()
+        self.backbone = GraphBackbone(config, num_features)
+        self.actor = PointerActorNet(config, num_features, backbone=self.backbone)
+        self.critic = TwinQHeads(config, num_q)
+
+    def encode(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
+               neighbor_mask: Tensor, current_node: Tensor) -> tuple[Tensor, Tensor]:
+        """``(state [B, 2 d], slot_keys [B, k, d])`` of the backbone
+        (:meth:`GraphBackbone.encode`)."""
+        return self.backbone.encode(node_features, node_mask, neighbors, neighbor_mask,
+                                    current_node)
+
+    def actor_parameters(self) -> list[nn.Parameter]:
+        """What the actor's loss trains: the pointer head."""
+        return self.actor.head_parameters()
+
+    def critic_parameters(self) -> list[nn.Parameter]:
+        """What the critic's loss trains: the backbone and the Q heads."""
+        return [*self.backbone.parameters(), *self.critic.parameters()]
 
 
 class QValueNet(nn.Module):

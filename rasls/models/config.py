@@ -5,7 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["PRESETS", "ModelConfig", "model_config"]
+__all__ = ["ATTENTION_KINDS", "PRESETS", "ModelConfig", "model_config"]
+
+ATTENTION_KINDS = ("dense", "gather")
+"""The encoder's two computations of the same neighbourhood attention."""
 
 
 def _positive_int(name: str, value: object) -> None:
@@ -25,6 +28,13 @@ class ModelConfig:
         logit_clip: the pointer's logits are ``logit_clip * tanh(score)`` (bounded in
             ``[-logit_clip, logit_clip]``, as in ARiADNE); ``0`` leaves the scaled dot product
             unbounded.
+        attention: how the encoder computes its neighbourhood attention, with the same
+            result: ``"dense"`` (a masked fused attention over each sample's active nodes,
+            fastest on a CPU) or ``"gather"`` (each node's slots gathered); see
+            :class:`rasls.models.attention.GraphBackbone`.
+        attention_bucket_samples: the dense form pads a batch's samples in buckets of this
+            many, sorted by their active nodes (its cost grows with the square of the padded
+            size); it changes the speed, not the result.
 
     Example:
         >>> ModelConfig(embed_dim=32, num_layers=1, num_heads=4).head_dim
@@ -40,9 +50,12 @@ class ModelConfig:
     num_heads: int = 8
     ff_multiplier: int = 4
     logit_clip: float = 10.0
+    attention: str = "dense"
+    attention_bucket_samples: int = 16
 
     def __post_init__(self) -> None:
-        for name in ("embed_dim", "num_layers", "num_heads", "ff_multiplier"):
+        for name in ("embed_dim", "num_layers", "num_heads", "ff_multiplier",
+                     "attention_bucket_samples"):
             _positive_int(name, getattr(self, name))
         if self.embed_dim % self.num_heads:
             raise ValueError(
@@ -53,6 +66,9 @@ class ModelConfig:
                 or not math.isfinite(clip) or clip < 0):
             raise ValueError(
                 f"ModelConfig.logit_clip must be a finite number >= 0, got {clip!r}")
+        if self.attention not in ATTENTION_KINDS:
+            raise ValueError(f"ModelConfig.attention must be one of {ATTENTION_KINDS}, got "
+                             f"{self.attention!r}")
 
     @property
     def head_dim(self) -> int:

@@ -31,7 +31,7 @@ LATEST = "latest"
 STATE = "state.pt"
 REPLAY = "replay.pt"
 FOLDER = re.compile(r"(\d+)(?:-(\d+))?")
-"""A checkpoint folder's name: ``<frames>`` or, rewritten at the same frame count, ``<frames>-1``."""
+"""A checkpoint folder's name: ``<frames>``, or ``<frames>-1`` rewritten at the same frames."""
 
 
 class CheckpointError(ValueError):
