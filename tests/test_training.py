@@ -314,13 +314,11 @@ def test_a_kill_between_checkpoint_steps_leaves_a_loadable_latest(tmp_path, monk
 
 # ---------------------------------------------------------------------------- gradient clipping
 def _sac_loss():
-    from rasls.losses import make_masked_sac_loss
-    from rasls.models import make_qvalue
+    from rasls.losses import SharedTrunkSACLoss
+    from rasls.models import SharedActorCritic
 
-    net = model_config("cpu")
-    return make_masked_sac_loss(make_actor(net, 5, 20), make_qvalue(net, 5, 20), 20, gamma=0.99,
-                                target_entropy="auto", target_entropy_weight=0.5,
-                                alpha_init=0.2, deactivate_vmap=True)
+    return SharedTrunkSACLoss(SharedActorCritic(model_config("cpu"), 5), gamma=0.99,
+                              target_entropy="auto", target_entropy_weight=0.5, alpha_init=0.2)
 
 
 def _grad_norm(optimiser):
@@ -382,17 +380,18 @@ def test_bad_devices_are_refused(device):
 def test_the_cpu_policy_gets_the_learners_actor_weights():
     from tensordict import TensorDict
 
+    from rasls.models import probabilistic_actor
     from rasls.training.loop import copy_actor_weights
 
-    loss = _sac_loss()
+    actor = probabilistic_actor(_sac_loss().network.actor, 20)
     policy = make_actor(model_config("cpu"), 5, 20)
-    copy_actor_weights(loss, policy)
+    copy_actor_weights(actor, policy)
     with torch.no_grad():
-        for value in loss.actor_network_params.values(True, True):
+        for value in actor.parameters():
             value.add_(0.5)
-    copy_actor_weights(loss, policy)
+    copy_actor_weights(actor, policy)
     mine = TensorDict.from_module(policy)
-    for key, value in loss.actor_network_params.items(True, True):
+    for key, value in TensorDict.from_module(actor).items(True, True):
         assert torch.equal(mine[key], value.detach().cpu()), key
 
 
@@ -483,7 +482,8 @@ def test_the_saved_policy_is_the_learners_actor(tiny_run):
     state = load_checkpoint(latest_checkpoint(run_dir))["modules"]["loss"]
     mine = TensorDict.from_module(actor)
     for key, value in mine.items(True, True):
-        assert torch.equal(value, state["actor_network_params." + ".".join(key)]), key
+        assert key[:3] == ("module", "0", "module"), key  # ProbabilisticActor's own prefix
+        assert torch.equal(value, state["network.actor." + ".".join(key[3:])]), key
 
 
 @pytest.fixture(scope="module")

@@ -29,6 +29,7 @@ from rasls.models.policy import (
     make_actor,
     make_greedy_policy,
     make_qvalue,
+    probabilistic_actor,
 )
 from rasls.models.saved import load_policy, save_policy
 from rasls.models.timing import policy_forward_ms
@@ -52,6 +53,7 @@ __all__ = [
     "make_qvalue",
     "model_config",
     "policy_forward_ms",
+    "probabilistic_actor",
     "random_observation",
     "save_policy",
 ]

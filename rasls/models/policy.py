@@ -22,6 +22,7 @@ __all__ = [
     "make_actor",
     "make_greedy_policy",
     "make_qvalue",
+    "probabilistic_actor",
 ]
 
 NEG_INF: float = -1e9
@@ -52,11 +53,16 @@ def make_actor(config: ModelConfig | str, num_features: int, k: int) -> Probabil
         >>> bool(td["action_mask"].gather(-1, td["action"].unsqueeze(-1)).all())
         True
     """
+    return probabilistic_actor(PointerActorNet(model_config(config), num_features), k)
+
+
+def probabilistic_actor(net: PointerActorNet, k: int) -> ProbabilisticActor:
+    """The TorchRL policy of :func:`make_actor` around an existing pointer network (for example
+    the actor of a :class:`~rasls.models.SharedActorCritic`, whose weights it shares)."""
     _check_k(k)
-    net = TensorDictModule(PointerActorNet(model_config(config), num_features),
-                           in_keys=list(NETWORK_KEYS), out_keys=["logits"])
+    module = TensorDictModule(net, in_keys=list(NETWORK_KEYS), out_keys=["logits"])
     return ProbabilisticActor(
-        module=net,
+        module=module,
         in_keys={"logits": "logits", "mask": "action_mask"},
         out_keys=["action"],
         distribution_class=MaskedCategorical,

@@ -71,9 +71,14 @@ class LossSection:
     """``"auto"`` (per sample, from its number of valid actions) or a fixed number."""
     target_entropy_weight: float = 0.5
     alpha_init: float = 0.2
+    target_encoder: bool = False
+    """Give the target Q heads a moving-average encoder of their own (SAC-AE); by default they
+    read the online encoder's next-state features (DrQ-v2), one encoder pass fewer."""
 
     def __post_init__(self) -> None:
         require_positive(self, "target_update_tau", "target_entropy_weight", "alpha_init")
+        require(isinstance(self.target_encoder, bool), "loss", "target_encoder",
+                "must be true or false", self.target_encoder)
         require(is_finite_number(self.gamma) and 0 < self.gamma < 1, "loss", "gamma",
                 "must lie in (0, 1)", self.gamma)
         require(self.target_update_tau <= 1, "loss", "target_update_tau", "must be <= 1",

@@ -40,14 +40,13 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.collectors import MultiSyncCollector
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType
-from torchrl.objectives import SoftUpdate
 from torchrl.record.loggers import CSVLogger, Logger
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 import rasls
 from rasls.env.gym import resolve_scenes
-from rasls.losses import make_masked_sac_loss
-from rasls.models import make_actor, make_qvalue, model_config, save_policy
+from rasls.losses import SharedTrunkSACLoss
+from rasls.models import SharedActorCritic, model_config, probabilistic_actor, save_policy
 from rasls.training.checkpoint import (
     REPLAY,
     CheckpointError,
@@ -82,7 +81,7 @@ RECENT_EPISODES = 20
 def make_env_factory(settings: TrainSettings, scenes: str) -> functools.partial:
     """A picklable factory of the standard environment (for spawned collector workers)."""
     return functools.partial(rasls.make_env, scenes, chain=settings.env.chain,
-                             **settings.env.world)
+                             procedural=settings.env.procedural, **settings.env.world)
 
 
 def episode_stats(batch: TensorDictBase, success_coverage: float) -> list[dict[str, float]]:
@@ -153,14 +152,14 @@ class EpisodeTermSums:
         return out
 
 
-def make_optimisers(loss: Any, optim: OptimSection) -> dict[str, torch.optim.Optimizer]:
-    """One Adam optimiser per network of the SAC ``loss``, keyed by
-    :attr:`OptimSection.NETWORKS` (the keys of its per-network gradient clip norms)."""
+def make_optimisers(loss: SharedTrunkSACLoss, optim: OptimSection
+                    ) -> dict[str, torch.optim.Optimizer]:
+    """One Adam optimiser per trained part of the SAC ``loss`` (the actor's pointer head; the
+    shared encoder with the Q heads; the temperature), keyed by :attr:`OptimSection.NETWORKS`
+    (the keys of its per-network gradient clip norms)."""
     return {
-        "actor": torch.optim.Adam(loss.actor_network_params.values(True, True),
-                                  lr=optim.actor_lr),
-        "value": torch.optim.Adam(loss.qvalue_network_params.values(True, True),
-                                  lr=optim.value_lr),
+        "actor": torch.optim.Adam(loss.actor_parameters(), lr=optim.actor_lr),
+        "value": torch.optim.Adam(loss.critic_parameters(), lr=optim.value_lr),
         "alpha": torch.optim.Adam([loss.log_alpha], lr=optim.alpha_lr),
     }
 
@@ -182,10 +181,11 @@ def clip_gradients(optimisers: Mapping[str, torch.optim.Optimizer],
     return norms
 
 
-def copy_actor_weights(loss: Any, policy: torch.nn.Module) -> None:
-    """Copy the learner's actor weights (on any device) into the CPU ``policy`` in place, so
-    that the collector's weight sync and the evaluation see them."""
-    TensorDict.from_module(policy).data.update_(loss.actor_network_params.data)
+def copy_actor_weights(actor: torch.nn.Module, policy: torch.nn.Module) -> None:
+    """Copy the learner's ``actor`` weights (on any device) into the CPU ``policy`` (a copy of
+    the same module) in place, so that the collector's weight sync and the evaluation see
+    them."""
+    TensorDict.from_module(policy).data.update_(TensorDict.from_module(actor).data)
 
 
 def truncate_scalar_logs(log_dir: Path, frames: int) -> None:
@@ -268,16 +268,14 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
     probe.close()  # the graph transform outlives it: the replay rebuilds neighbour lists with it
     k = graph.k
     net = model_config(settings.model.preset)
-    actor = make_actor(net, num_features, k)
+    network = SharedActorCritic(net, num_features)
+    actor = probabilistic_actor(network.actor, k)  # shares the learner's encoder
     policy = copy.deepcopy(actor)  # the CPU copy the workers, the evaluation and the file use
-    qvalue = make_qvalue(net, num_features, k)
-    loss = make_masked_sac_loss(
-        actor, qvalue, k, gamma=settings.loss.gamma,
-        target_entropy=settings.loss.target_entropy,
+    loss = SharedTrunkSACLoss(
+        network, gamma=settings.loss.gamma, target_entropy=settings.loss.target_entropy,
         target_entropy_weight=settings.loss.target_entropy_weight,
-        alpha_init=settings.loss.alpha_init,
-        deactivate_vmap=True).to(device)  # a loop over the twin Q nets: ~1.6x faster than vmap
-    target_updater = SoftUpdate(loss, tau=settings.loss.target_update_tau)
+        alpha_init=settings.loss.alpha_init, target_encoder=settings.loss.target_encoder
+    ).to(device)
     optim = settings.optim
     optimisers = make_optimisers(loss, optim)
     replay = make_replay_buffer(graph, optim.replay_capacity, optim.batch_size)
@@ -306,7 +304,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
         if on_resume is not None:
             on_resume(folder, counters)
         truncate_scalar_logs(run_dir / LOG_DIR, counters.frames)  # steps past it come again
-    copy_actor_weights(loss, policy)
+    copy_actor_weights(actor, policy)
 
     remaining = settings.collector.total_frames - counters.frames
     if remaining <= 0:
@@ -334,10 +332,10 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
             recent.extend(ended)
             episodes.extend({"frames": counters.frames, **e} for e in ended)
             replay.extend(batch.select(*keys))  # the storage copies; compaction makes new keys
-            losses = _update(loss, replay, optimisers, target_updater, settings, counters,
+            losses = _update(loss, replay, optimisers, settings, counters,
                              device) \
                 if counters.frames >= settings.collector.init_random_frames else {}
-            copy_actor_weights(loss, policy)
+            copy_actor_weights(actor, policy)
             collector.update_policy_weights_()
 
             row: dict[str, float] = {"frames": counters.frames, "episodes": counters.episodes,
@@ -413,8 +411,9 @@ def _make_collector(settings: TrainSettings, policy: torch.nn.Module, remaining:
     return collector
 
 
-def _update(loss: Any, replay: Any, optimisers: dict[str, torch.optim.Optimizer],
-            target_updater: SoftUpdate, settings: TrainSettings, counters: Counters,
+def _update(loss: SharedTrunkSACLoss, replay: Any,
+            optimisers: dict[str, torch.optim.Optimizer], settings: TrainSettings,
+            counters: Counters,
             device: torch.device) -> dict[str, float]:
     """``updates_per_batch`` SAC updates on ``device``, each network's gradients clipped on
     their own; the mean of each logged loss value and gradient norm (before clipping)."""
@@ -431,7 +430,7 @@ def _update(loss: Any, replay: Any, optimisers: dict[str, torch.optim.Optimizer]
         norms = clip_gradients(optimisers, max_norms)
         for optimiser in optimisers.values():
             optimiser.step()
-        target_updater.step()
+        loss.update_targets(settings.loss.target_update_tau)
         counters.updates += 1
         for key in ("loss_actor", "loss_qvalue", "loss_alpha", "alpha", "entropy"):
             if key in out:
