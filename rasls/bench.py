@@ -1,7 +1,10 @@
 """``python -m rasls.bench``: speed figures of the office world, printed as one JSON object.
 
     python -m rasls.bench [steps=40] [repeats=200] [scene=val] [camera=WIDTHxHEIGHT]
-                          [training=true] [slam=true]
+                          [training=true] [slam=true] [environment=true] [collector=true]
+
+``environment=false`` skips the environment, graph, reward and scene figures,
+``collector=false`` the collector and actor throughput, ``slam=false`` the SLAM figures.
 
 Measured on the first scene of ``scene`` (the embedded validation set by default) with the lidar
 and camera at their configured rates during motion, all in one process on one thread:
@@ -24,8 +27,13 @@ and camera at their configured rates during motion, all in one process on one th
   recorded beliefs;
 - ``policy_forward_ms``: one actor forward at batch 1 (900 nodes, k = 20, five features) for the
   ``cpu`` preset, and ``policy_forward_ms_by_preset`` for ``cpu`` and ``paper``;
-- ``sac_update_ms``: one masked discrete SAC update (sample, loss, backward, optimiser step)
-  from a replay buffer of real transitions, per preset and batch (``cpu@128``, ``paper@16``);
+- ``sac_update_ms``: one masked discrete SAC update of the training design (replay sample,
+  loss, backward, optimiser step) on late-episode states of a frontier-led episode, per preset
+  and batch (``cpu@128``, ``paper@16``); ``sac_update_ms_per_sample`` of the training design
+  (``shared``: one encoder, dense attention) and of the first design (``first_design``:
+  separate actor and twin Q encoders, gather attention) on the same batches, and their ratio
+  ``sac_update_speedup``; ``sac_update_ms_per_sample_by_batch`` of the training design; see
+  :mod:`rasls.training.update_timing`;
 - ``collector_steps_per_s``: decision steps per second of a two-worker ``MultiSyncCollector``
   with the ``cpu`` actor (after the workers started), against ``single_process_actor_steps_per_s``
   (one environment, the same actor; ``collector_speedup`` = their ratio) and against
@@ -66,7 +74,7 @@ from rasls.scene import Scene
 from rasls.transforms import GraphAugmentation, filter_new_area
 
 DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": "",
-            "training": True, "slam": True}
+            "training": True, "slam": True, "environment": True, "collector": True}
 SAC_BATCH = {"cpu": 128, "paper": 16}
 """Batch size of the ``sac_update_ms`` figure per preset: the ``paper`` network at batch 128
 needs more than the 24 GB of a 2-core CPU machine."""
@@ -284,16 +292,47 @@ def _collector_steps_per_s(env_fn: Callable[[], object], actor: torch.nn.Module,
     return frames / wall
 
 
+SAC_TIMED_UPDATES = 3
+"""Updates timed per design and batch size (their median is reported)."""
+SAC_BATCH_SIZES = (16, 32, 64, 128)
+"""Batch sizes of ``sac_update_ms_per_sample_by_batch`` (the training design)."""
+
+
+def sac_update_figures(scene: Scene, config: WorldConfig, seed: int) -> dict[str, object]:
+    """SAC updates on late-episode states of ``scene`` (see :mod:`rasls.training.update_timing`):
+    the training design against the first one at the ``cpu`` preset's batch, the training
+    design by batch size, and the ``paper`` preset at the batch that fits in memory."""
+    from rasls.training.update_timing import late_episode_transitions, update_timings
+
+    transitions, graph = late_episode_transitions(scene, config, seed)
+    compared = update_timings(transitions, graph, "cpu", SAC_BATCH["cpu"], SAC_TIMED_UPDATES,
+                              seed=seed)
+    by_batch = {str(b): update_timings(transitions, graph, "cpu", b, SAC_TIMED_UPDATES,
+                                       first_design=False, seed=seed)["shared_ms_per_sample"]
+                for b in SAC_BATCH_SIZES}
+    paper = update_timings(transitions, graph, "paper", SAC_BATCH["paper"], SAC_TIMED_UPDATES,
+                           first_design=False, seed=seed)
+    return {
+        "sac_update_active_nodes": compared["active_nodes"],
+        "sac_update_ms_per_sample": {"shared": compared["shared_ms_per_sample"],
+                                     "first_design": compared["first_ms_per_sample"]},
+        "sac_update_speedup": compared["speedup"],
+        "sac_update_ms": {f"cpu@{SAC_BATCH['cpu']}": compared["shared_ms"],
+                          f"paper@{SAC_BATCH['paper']}": paper["shared_ms"]},
+        "sac_update_ms_per_sample_by_batch": by_batch,
+    }
+
+
 def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
-                     repeats: int) -> dict[str, object]:
-    """Policy forward, SAC update, collector throughput and replay size."""
+                     repeats: int, collector: bool = True) -> dict[str, object]:
+    """Policy forward, SAC update, replay size and (with ``collector``) collector
+    throughput."""
     import functools
 
     import torch.multiprocessing as mp
 
     import rasls
-    from rasls.losses import make_masked_sac_loss
-    from rasls.models import make_actor, make_qvalue, model_config, policy_forward_ms
+    from rasls.models import make_actor, model_config, policy_forward_ms
     from rasls.training.config import CollectorSection
     from rasls.training.replay import bytes_per_transition, make_replay_buffer, transition_keys
 
@@ -313,22 +352,11 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
         "policy_forward_ms_by_preset": {
             p: policy_forward_ms(p, num_features=num_features, repeats=repeats)
             for p in PRESETS_MEASURED},
-        "sac_update_ms": {}}
+    }
     figures["policy_forward_ms"] = figures["policy_forward_ms_by_preset"]["cpu"]
-    for preset in PRESETS_MEASURED:
-        net = model_config(preset)
-        loss = make_masked_sac_loss(make_actor(net, num_features, graph.k),
-                                    make_qvalue(net, num_features, graph.k), graph.k, gamma=0.99,
-                                    deactivate_vmap=True)
-        optimiser = torch.optim.Adam(loss.parameters(), lr=1e-4)
-
-        def update(loss=loss, optimiser=optimiser, batch=SAC_BATCH[preset]) -> None:
-            out = loss(buffer.sample(batch))
-            optimiser.zero_grad()
-            (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
-            optimiser.step()
-
-        figures["sac_update_ms"][f"{preset}@{SAC_BATCH[preset]}"] = _ms_per_call(update, 2)
+    figures.update(sac_update_figures(scene, config, seed))
+    if not collector:
+        return figures
     mp.set_start_method("fork", force=True)
     actor = make_actor(model_config("cpu"), num_features, graph.k)
     # Step times vary with the sampled drives: time the single actors over as many steps as
@@ -413,12 +441,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "camera_hz": config.camera.rate_hz,
         "camera_px": [config.camera.width_px, config.camera.height_px],
     }
-    figures.update(decision_figures(env, args["steps"], args["seed"]))
-    figures.update(environment_figures(env, args["steps"], args["seed"]))
-    figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
-    figures.update(graph_episode_figures(scene, config, args["seed"]))
-    figures.update(reward_figures(env, args["seed"], args["repeats"]))
-    figures.update(scene_generation_figures(args["seed"]))
+    if args["environment"]:
+        figures.update(decision_figures(env, args["steps"], args["seed"]))
+        figures.update(environment_figures(env, args["steps"], args["seed"]))
+        figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
+        figures.update(graph_episode_figures(scene, config, args["seed"]))
+        figures.update(reward_figures(env, args["seed"], args["repeats"]))
+        figures.update(scene_generation_figures(args["seed"]))
     if args["slam"]:
         from rasls.mapping.slam_eval import decision_step_figures, slam_figures
 
@@ -426,7 +455,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         figures["slam_decision_step"] = decision_step_figures(steps=8, seed=args["seed"])
     if args["training"]:
         figures.update(training_figures(scene, config, args["steps"], args["seed"],
-                                        max(5, args["repeats"] // 10)))
+                                        max(5, args["repeats"] // 10), args["collector"]))
     env.reset()
     assert env.sim is not None
     figures.update(sensor_figures(env.sim, args["repeats"]))

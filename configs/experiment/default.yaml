@@ -6,4 +6,3 @@ collector:
   total_frames: 4096
 optim:
   replay_capacity: 4096
-  updates_per_batch: 4
