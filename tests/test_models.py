@@ -470,7 +470,7 @@ def test_presets_build_and_run() -> None:
     ({"ff_multiplier": 0}, "ff_multiplier"),
     ({"logit_clip": -1.0}, "logit_clip"),
     ({"logit_clip": float("nan")}, "logit_clip"),
-    ({"attention": "sparse"}, "attention"),
+    ({"attention": "flash"}, "attention"),
     ({"attention_bucket_samples": 0}, "attention_bucket_samples"),
 ])
 def test_model_config_rejects_bad_values(kwargs, field) -> None:
@@ -546,38 +546,96 @@ def test_policy_forward_ms_is_positive() -> None:
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), batch=st.integers(1, 5), num_nodes=st.integers(2, 60),
        active_fraction=st.floats(0.05, 1.0), edge_fraction=st.floats(0.0, 1.0))
-def test_dense_and_gather_attention_compute_the_same_function(
+def test_every_attention_form_computes_the_same_function(
         seed, batch, num_nodes, active_fraction, edge_fraction) -> None:
     """Any observation (duplicate slots, isolated nodes, one active node) gives the same state
-    and slot keys with both forms, including under bucketing of the batch."""
+    and slot keys with every form, including the dense form's bucketing of the batch."""
     torch.manual_seed(seed)
-    dense = GraphBackbone(dataclasses.replace(SMALL, attention_bucket_samples=2), F)
-    gather = GraphBackbone(dataclasses.replace(SMALL, attention="gather"), F)
-    gather.load_state_dict(dense.state_dict())
+    nets = {kind: GraphBackbone(dataclasses.replace(SMALL, attention=kind,
+                                                    attention_bucket_samples=1), F)
+            for kind in ATTENTION_KINDS}
+    for net in nets.values():
+        net.load_state_dict(nets["gather"].state_dict())
     td = random_observation(num_nodes, K, F, (batch,), active_fraction=active_fraction,
                             edge_fraction=edge_fraction,
                             generator=torch.Generator().manual_seed(seed))
     inputs = [td[key] for key in NETWORK_KEYS]
     with torch.no_grad():
-        for a, b in zip(dense.encode(*inputs), gather.encode(*inputs), strict=True):
-            assert torch.allclose(a, b, atol=1e-5), float((a - b).abs().max())
+        reference = nets["gather"].encode(*inputs)
+        for kind in ("sparse", "dense"):
+            for a, b in zip(nets[kind].encode(*inputs), reference, strict=True):
+                assert torch.allclose(a, b, atol=1e-5), (kind, float((a - b).abs().max()))
 
 
-def test_dense_attention_gradients_equal_the_gather_forms() -> None:
+@pytest.mark.parametrize("kind", ["sparse", "dense"])
+def test_attention_gradients_equal_the_gather_forms(kind) -> None:
     torch.manual_seed(3)
-    dense = GraphBackbone(SMALL, F)
+    net = GraphBackbone(dataclasses.replace(SMALL, attention=kind), F)
+    gather = GraphBackbone(dataclasses.replace(SMALL, attention="gather"), F)
+    gather.load_state_dict(net.state_dict())
+    td = obs((4,), seed=5)
+    for module in (net, gather):
+        state, keys = module.encode(*(td[key] for key in NETWORK_KEYS))
+        (state.square().sum() + keys.sin().sum()).backward()
+    for (name, p), q in zip(net.named_parameters(), gather.parameters(), strict=True):
+        assert torch.allclose(p.grad, q.grad, atol=1e-4, rtol=1e-4), name
+
+
+def test_a_mixed_batch_is_split_into_buckets_with_the_same_result() -> None:
+    """Samples of very different graph sizes: the dense form pads them in buckets."""
+    from rasls.models.attention import _halves_pay
+
+    small = random_observation(N, K, F, (8,), active_fraction=0.1,
+                               generator=torch.Generator().manual_seed(1))
+    large = random_observation(N, K, F, (8,), active_fraction=1.0,
+                               generator=torch.Generator().manual_seed(2))
+    td = torch.cat([large, small])
+    counts = td["node_mask"].sum(-1).sort().values
+    assert _halves_pay(counts, 8)
+    dense = GraphBackbone(dataclasses.replace(SMALL, attention="dense",
+                                              attention_bucket_samples=4), F)
     gather = GraphBackbone(dataclasses.replace(SMALL, attention="gather"), F)
     gather.load_state_dict(dense.state_dict())
-    td = obs((4,), seed=5)
-    for net in (dense, gather):
-        state, keys = net.encode(*(td[key] for key in NETWORK_KEYS))
-        (state.square().sum() + keys.sin().sum()).backward()
-    for (name, p), q in zip(dense.named_parameters(), gather.parameters(), strict=True):
-        assert torch.allclose(p.grad, q.grad, atol=1e-4), name
+    with torch.no_grad():
+        inputs = [td[key] for key in NETWORK_KEYS]
+        for a, b in zip(dense.encode(*inputs), gather.encode(*inputs), strict=True):
+            assert torch.allclose(a, b, atol=1e-5)
 
 
-def test_a_policy_file_of_the_gather_form_loads_into_the_dense_form() -> None:
-    """Same parameters, same outputs: files written before the dense form load unchanged."""
+def reference_slot_attention(q, k, v, slots, scale):
+    """Textbook masked attention of each row over its listed rows (``slots < 0``: none)."""
+    listed = slots >= 0
+    keys, values = k[slots.clamp_min(0)], v[slots.clamp_min(0)]  # [M, S, H, D]
+    scores = (keys * q.unsqueeze(1)).sum(-1) * scale  # [M, S, H]
+    scores = scores.masked_fill(~listed.unsqueeze(-1), float("-inf"))
+    weights = torch.softmax(scores, dim=1)
+    return (weights.unsqueeze(-1) * values).sum(1)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000), rows=st.integers(1, 30), listed=st.integers(1, 6),
+       heads=st.sampled_from([1, 2, 3]), width=st.integers(1, 9))
+def test_slot_attention_kernels_match_the_textbook_computation(seed, rows, listed, heads,
+                                                                width) -> None:
+    from rasls.models.sparse_attention import slot_attention
+
+    g = torch.Generator().manual_seed(seed)
+    q, k, v = (torch.randn(rows, heads, width, generator=g, requires_grad=True)
+               for _ in range(3))
+    slots = torch.randint(-1, rows, (rows, listed), generator=g)
+    slots[:, 0] = torch.arange(rows)  # every row lists itself, as the encoder's do
+    grad = torch.randn(rows, heads, width, generator=g)
+    got = slot_attention(q, k, v, slots, 0.7)
+    want = reference_slot_attention(q, k, v, slots, 0.7)
+    assert torch.allclose(got, want, atol=1e-5)
+    got_grads = torch.autograd.grad(got, (q, k, v), grad)
+    want_grads = torch.autograd.grad(want, (q, k, v), grad)
+    for a, b in zip(got_grads, want_grads, strict=True):
+        assert torch.allclose(a, b, atol=1e-4)
+
+
+def test_a_policy_file_of_the_gather_form_loads_into_the_default_form() -> None:
+    """Same parameters, same outputs: files written before the other forms load unchanged."""
     old = make_actor(dataclasses.replace(SMALL, attention="gather"), F, K)
     new = make_actor(SMALL, F, K)
     new.load_state_dict(old.state_dict())

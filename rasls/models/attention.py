@@ -39,6 +39,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from rasls.models.config import ModelConfig
+from rasls.models.sparse_attention import slot_attention
 
 __all__ = [
     "DecoderLayer",
@@ -131,6 +132,22 @@ class NeighbourhoodAttentionLayer(_FoldedAttention):
         mixed = torch.bmm(weights.permute(1, 2, 0), gathered)  # [M, h, d]
         return self._residual(x, self._attended(mixed).view(b, n, d))
 
+    def forward_listed(self, x: Tensor, listed: Tensor) -> Tensor:
+        """The same layer on the rows of a whole batch: ``x`` ``float [R, d]``, ``listed``
+        ``int64 [R, S]`` (the rows each row attends to, itself included; ``-1``: no slot).
+        Returns ``float [R, d]``. The attention runs in fused CPU kernels
+        (:func:`rasls.models.sparse_attention.slot_attention`): ``O(R S d)`` work, nothing
+        of size ``R x S x d`` materialised.
+        """
+        r, d = x.shape
+        h, hd = self.num_heads, self.head_dim
+        weight = torch.cat([self.query.weight, self.key.weight, self.value.weight])
+        bias = torch.cat([self.query.bias, torch.zeros_like(self.query.bias), self.value.bias])
+        qkv = F.linear(self.norm_attn(x), weight, bias).view(r, 3, h, hd)
+        attended = slot_attention(qkv[:, 0], qkv[:, 1], qkv[:, 2], listed,
+                                  1.0 / math.sqrt(hd))
+        return self._residual(x, attended.reshape(r, d))
+
     def forward_dense(self, x: Tensor, slot_bias: Tensor) -> Tensor:
         """The same layer on a padded per-sample layout: ``x`` ``float [B, A, d]``,
         ``slot_bias`` ``float [B, 1, A, A]``: ``log`` of how often row ``i``'s slot list holds
@@ -145,10 +162,10 @@ class NeighbourhoodAttentionLayer(_FoldedAttention):
         """
         b, a, d = x.shape
         h, hd = self.num_heads, self.head_dim
-        y = self.norm_attn(x)
-        q = self.query(y).view(b, a, h, hd).transpose(1, 2)  # [B, h, A, hd]
-        k = self.key(y).view(b, a, h, hd).transpose(1, 2)
-        v = self.value(y).view(b, a, h, hd).transpose(1, 2)
+        weight = torch.cat([self.query.weight, self.key.weight, self.value.weight])
+        bias = torch.cat([self.query.bias, torch.zeros_like(self.query.bias), self.value.bias])
+        qkv = F.linear(self.norm_attn(x), weight, bias)  # one product for the three projections
+        q, k, v = qkv.view(b, a, 3, h, hd).permute(2, 0, 3, 1, 4).unbind(0)  # [B, h, A, hd]
         attended = F.scaled_dot_product_attention(q, k, v, attn_mask=slot_bias)
         return self._residual(x, attended.transpose(1, 2).reshape(b, a, d))
 
@@ -181,6 +198,20 @@ class DecoderLayer(_FoldedAttention):
         return self._residual(query, self._attended(mixed))
 
 
+SPLIT_SAVING = 0.25
+"""Least share of a batch's padded attention work that splitting it in two must save (the
+split's extra calls cost about that much on a CPU)."""
+
+
+def _halves_pay(sorted_counts: Tensor, half: int) -> bool:
+    """Whether padding the two halves of a batch (``sorted_counts``: active nodes per sample,
+    ascending) separately saves at least :data:`SPLIT_SAVING` of the attention work
+    (``samples x rows^2``) of padding all to the largest."""
+    largest = float(sorted_counts[-1]) ** 2
+    split = half * float(sorted_counts[half - 1]) ** 2 + (len(sorted_counts) - half) * largest
+    return split <= (1 - SPLIT_SAVING) * len(sorted_counts) * largest
+
+
 def _slot_bias(columns: Tensor, rows: int, dtype: torch.dtype) -> Tensor:
     """The additive attention bias ``[B, A, A]`` of slot lists ``columns [B, A, S]`` (row
     indices in ``[0, A]``, ``A`` for an invalid slot): ``log`` of how often row ``i`` lists
@@ -194,7 +225,7 @@ def _slot_bias(columns: Tensor, rows: int, dtype: torch.dtype) -> Tensor:
         counts.scatter_add_(2, columns, torch.ones_like(columns, dtype=dtype))
         return counts[..., :rows].log()
     bias = torch.full((b, a, rows + 1), float("-inf"), dtype=dtype, device=columns.device)
-    return bias.scatter_(2, columns, 0.0)[..., :rows]
+    return bias.scatter_(2, columns, 0.0)[..., :rows].contiguous()  # read once per layer
 
 
 class GraphBackbone(nn.Module):
@@ -211,9 +242,9 @@ class GraphBackbone(nn.Module):
     - ``"dense"`` (default): each sample's active nodes on a padded ``[B, A, d]`` layout
       (``A`` = the most active nodes of any sample in the batch), the slot lists as a boolean
       ``[A, A]`` adjacency mask, one fused masked attention per layer
-      (:meth:`NeighbourhoodAttentionLayer.forward_dense`); a batch larger than
-      ``config.attention_bucket_samples`` is sorted by active nodes and padded bucket by
-      bucket;
+      (:meth:`NeighbourhoodAttentionLayer.forward_dense`); a batch of mixed graph sizes is
+      sorted by active nodes and padded in buckets of at least
+      ``config.attention_bucket_samples``;
     - ``"gather"``: the active rows of the whole batch as one list, each row's slots gathered
       (:meth:`NeighbourhoodAttentionLayer.forward`).
 
@@ -257,9 +288,14 @@ class GraphBackbone(nn.Module):
         b, n, _ = node_features.shape
         nodes = torch.arange(n, device=node_features.device)
         active = node_mask | (nodes.unsqueeze(0) == current_node.unsqueeze(-1))  # [B, N]
-        if self.attention == "dense" and self._can_compact(node_features):
-            return self._dense_buckets(node_features, active, neighbors, neighbor_mask,
-                                       current_node)
+        if self._can_compact(node_features):
+            if self.attention == "sparse" and not node_features.is_cuda:
+                x, row_of, present = self._encode_sparse(node_features, active, neighbors,
+                                                         neighbor_mask)
+                return self._decode(x, row_of, present, active, neighbors, current_node)
+            if self.attention in ("sparse", "dense"):
+                return self._dense_buckets(node_features, active, neighbors, neighbor_mask,
+                                           current_node)
         # A slot is valid when its edge exists and both of its nodes are active.
         valid = neighbor_mask & active.unsqueeze(-1)
         safe = torch.where(valid, neighbors, nodes.view(1, n, 1))
@@ -271,17 +307,20 @@ class GraphBackbone(nn.Module):
 
     def _dense_buckets(self, node_features: Tensor, active: Tensor, neighbors: Tensor,
                        neighbor_mask: Tensor, current_node: Tensor) -> tuple[Tensor, Tensor]:
-        """The dense form, samples sorted by their active nodes and padded bucket by bucket,
-        so that a batch of mixed graph sizes does not pad every sample to the largest."""
+        """The dense form; a batch of mixed graph sizes is sorted by active nodes and split in
+        halves (recursively) while that saves enough padded attention work
+        (:func:`_halves_pay`), so that it does not pad every sample to the largest."""
         b = node_features.shape[0]
-        if b <= self.bucket_samples:
+        counts = active.sum(1)
+        order = counts.argsort()
+        half = b // 2
+        if half < self.bucket_samples or not _halves_pay(counts[order], half):
             x, row_of, present = self._encode_dense(node_features, active, neighbors,
                                                     neighbor_mask)
             return self._decode(x, row_of, present, active, neighbors, current_node)
-        order = active.sum(1).argsort()
         parts = [self._dense_buckets(node_features[rows], active[rows], neighbors[rows],
                                      neighbor_mask[rows], current_node[rows])
-                 for rows in order.split(self.bucket_samples)]
+                 for rows in (order[:half], order[half:])]
         inverse = torch.empty_like(order)
         inverse[order] = torch.arange(b, device=order.device)
         state = torch.cat([p[0] for p in parts])[inverse]
@@ -306,6 +345,37 @@ class GraphBackbone(nn.Module):
                                 row_of[batch.unsqueeze(-1), slots], x.shape[1])
         slot_keys = padded[batch.unsqueeze(-1), slot_rows]  # [B, k, d]
         return state, slot_keys
+
+    def _encode_sparse(self, node_features: Tensor, active: Tensor, neighbors: Tensor,
+                       neighbor_mask: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """The encoder on the active nodes of the whole batch as one list of rows, each
+        attending to the rows of its slot list (:meth:`NeighbourhoodAttentionLayer.
+        forward_listed`); returned padded per sample as :meth:`_encode_dense` returns it."""
+        b, n, k = neighbors.shape
+        rows = active.reshape(-1).nonzero().squeeze(-1)  # [R] flat (sample, node), in order
+        r = rows.numel()
+        position = torch.full((b * n,), -1, dtype=torch.int64, device=active.device)
+        position[rows] = torch.arange(r, device=active.device)
+        slot_nodes = neighbors.reshape(b * n, k)[rows]
+        edge = neighbor_mask.reshape(b * n, k)[rows] & (slot_nodes >= 0) & (slot_nodes < n)
+        sample = torch.div(rows, n, rounding_mode="floor")
+        target = sample.unsqueeze(-1) * n + torch.where(edge, slot_nodes, 0)
+        listed = torch.where(edge, position[target], -1)  # -1 also for an inactive node
+        listed = torch.cat([torch.arange(r, device=active.device).unsqueeze(-1), listed], -1)
+        x = self.embed(node_features.reshape(b * n, -1)[rows])
+        for layer in self.layers:
+            x = layer.forward_listed(x, listed)
+        x = self.norm_out(x)
+        # Padded per sample, in lattice order (each sample's rows are contiguous in ``rows``).
+        counts = active.sum(1)
+        a = int(counts.max())
+        rank = torch.arange(r, device=active.device) - (counts.cumsum(0) - counts)[sample]
+        padded = x.new_zeros(b, a, x.shape[-1])
+        padded[sample, rank] = x
+        row_of = torch.full((b * n,), a, dtype=torch.int64, device=active.device)
+        row_of[rows] = rank
+        present = torch.arange(a, device=active.device).unsqueeze(0) < counts.unsqueeze(1)
+        return padded, row_of.view(b, n), present
 
     def _encode_dense(self, node_features: Tensor, active: Tensor, neighbors: Tensor,
                       neighbor_mask: Tensor) -> tuple[Tensor, Tensor, Tensor]:

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 __all__ = ["ATTENTION_KINDS", "PRESETS", "ModelConfig", "model_config"]
 
-ATTENTION_KINDS = ("dense", "gather")
-"""The encoder's two computations of the same neighbourhood attention."""
+ATTENTION_KINDS = ("sparse", "dense", "gather")
+"""The encoder's computations of the same neighbourhood attention."""
 
 
 def _positive_int(name: str, value: object) -> None:
@@ -29,12 +29,13 @@ class ModelConfig:
             ``[-logit_clip, logit_clip]``, as in ARiADNE); ``0`` leaves the scaled dot product
             unbounded.
         attention: how the encoder computes its neighbourhood attention, with the same
-            result: ``"dense"`` (a masked fused attention over each sample's active nodes,
-            fastest on a CPU) or ``"gather"`` (each node's slots gathered); see
+            result: ``"sparse"`` (fused CPU kernels over each node's slot list; the dense form
+            on a GPU), ``"dense"`` (a masked fused attention over each sample's active nodes)
+            or ``"gather"`` (each node's slots gathered); see
             :class:`rasls.models.attention.GraphBackbone`.
-        attention_bucket_samples: the dense form pads a batch's samples in buckets of this
-            many, sorted by their active nodes (its cost grows with the square of the padded
-            size); it changes the speed, not the result.
+        attention_bucket_samples: the dense form pads a batch of mixed graph sizes in
+            buckets of at least this many samples, sorted by their active nodes (its cost
+            grows with the square of the padded size); it changes the speed, not the result.
 
     Example:
         >>> ModelConfig(embed_dim=32, num_layers=1, num_heads=4).head_dim
@@ -50,7 +51,7 @@ class ModelConfig:
     num_heads: int = 8
     ff_multiplier: int = 4
     logit_clip: float = 10.0
-    attention: str = "dense"
+    attention: str = "sparse"
     attention_bucket_samples: int = 16
 
     def __post_init__(self) -> None:

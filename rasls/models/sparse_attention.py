@@ -1,0 +1,141 @@
+"""Multi-head attention of each row over its own short list of rows, as fused CPU kernels.
+
+The graph encoder's attention has, for every node, a list of at most ``k + 1`` keys (itself and
+its neighbour slots). Computed with tensor operations, it either gathers an ``[M, S, d]``
+tensor of keys and multiplies tiny per-row matrices (memory traffic, and per-row overheads), or
+pads to a dense ``[A, A]`` attention per sample and masks most of it away (work that grows
+with the square of the nodes). These numba kernels walk the lists instead: for each row and
+head, the scores of its listed rows, their softmax and the weighted sum of their values, and
+the exact gradients of all three inputs, without materialising anything larger than the
+inputs.
+
+:class:`SlotAttention` is the ``torch.autograd.Function``; :func:`slot_attention` its entry
+point. CPU float32 tensors only (the encoder uses the dense form on other devices).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import torch
+from torch import Tensor
+
+__all__ = ["SlotAttention", "slot_attention"]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _forward_kernel(q: np.ndarray, k: np.ndarray, v: np.ndarray, slots: np.ndarray,
+                    scale: float, out: np.ndarray, weights: np.ndarray) -> None:
+    """``out[m, h] = sum_s w[m, s, h] v[slots[m, s], h]`` with ``w`` the softmax over the listed
+    rows of ``scale * q[m, h] . k[slots[m, s], h]``; ``slots[m, s] < 0`` is not listed (weight
+    0). ``q, k, v, out``: ``[M, H, D]``; ``weights``: ``[M, S, H]`` (kept for the backward)."""
+    rows, heads, width = q.shape
+    listed = slots.shape[1]
+    scores = np.empty(listed, dtype=np.float32)
+    for m in range(rows):
+        for h in range(heads):
+            top = -np.inf
+            for s in range(listed):
+                j = slots[m, s]
+                if j < 0:
+                    continue
+                acc = np.float32(0.0)
+                for e in range(width):
+                    acc += q[m, h, e] * k[j, h, e]
+                scores[s] = acc * scale
+                top = max(top, scores[s])
+            total = np.float32(0.0)
+            for s in range(listed):
+                if slots[m, s] < 0:
+                    weights[m, s, h] = 0.0
+                else:
+                    weights[m, s, h] = math.exp(scores[s] - top)
+                    total += weights[m, s, h]
+            for e in range(width):
+                out[m, h, e] = 0.0
+            for s in range(listed):
+                j = slots[m, s]
+                if j < 0:
+                    continue
+                w = weights[m, s, h] / total
+                weights[m, s, h] = w
+                for e in range(width):
+                    out[m, h, e] += w * v[j, h, e]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _backward_kernel(q: np.ndarray, k: np.ndarray, v: np.ndarray, slots: np.ndarray,
+                     scale: float, weights: np.ndarray, grad_out: np.ndarray,
+                     grad_q: np.ndarray, grad_k: np.ndarray, grad_v: np.ndarray) -> None:
+    """The gradients of :func:`_forward_kernel` with respect to ``q``, ``k`` and ``v`` (the
+    last two accumulated over every row that lists them; all three zeroed by the caller)."""
+    rows, heads, width = q.shape
+    listed = slots.shape[1]
+    grad_w = np.empty(listed, dtype=np.float32)
+    for m in range(rows):
+        for h in range(heads):
+            mean = np.float32(0.0)
+            for s in range(listed):
+                j = slots[m, s]
+                if j < 0:
+                    continue
+                acc = np.float32(0.0)
+                w = weights[m, s, h]
+                for e in range(width):
+                    acc += grad_out[m, h, e] * v[j, h, e]
+                    grad_v[j, h, e] += w * grad_out[m, h, e]
+                grad_w[s] = acc
+                mean += w * acc
+            for s in range(listed):
+                j = slots[m, s]
+                if j < 0:
+                    continue
+                grad_score = weights[m, s, h] * (grad_w[s] - mean) * scale
+                for e in range(width):
+                    grad_q[m, h, e] += grad_score * k[j, h, e]
+                    grad_k[j, h, e] += grad_score * q[m, h, e]
+
+
+class SlotAttention(torch.autograd.Function):
+    """``forward(q, k, v, slots, scale)``: ``q, k, v`` float32 ``[M, H, D]`` on the CPU,
+    ``slots`` int64 ``[M, S]`` (row indices; negative: no slot), returns ``[M, H, D]``.
+    Differentiable in ``q``, ``k`` and ``v``."""
+
+    @staticmethod
+    def forward(ctx, q: Tensor, k: Tensor, v: Tensor, slots: Tensor,
+                scale: float) -> Tensor:
+        q, k, v = (t.detach().contiguous() for t in (q, k, v))
+        slots = slots.contiguous()
+        out = torch.empty_like(q)
+        weights = torch.empty(slots.shape[0], slots.shape[1], q.shape[1], dtype=q.dtype)
+        _forward_kernel(q.numpy(), k.numpy(), v.numpy(), slots.numpy(), float(scale),
+                        out.numpy(), weights.numpy())
+        ctx.save_for_backward(q, k, v, slots, weights)
+        ctx.scale = float(scale)
+        return out
+
+    @staticmethod
+    def backward(ctx, grad_out: Tensor) -> tuple[Tensor | None, ...]:
+        q, k, v, slots, weights = ctx.saved_tensors
+        grads = [torch.zeros_like(q), torch.zeros_like(k), torch.zeros_like(v)]
+        _backward_kernel(q.numpy(), k.numpy(), v.numpy(), slots.numpy(), ctx.scale,
+                         weights.numpy(), grad_out.detach().contiguous().numpy(),
+                         *(g.numpy() for g in grads))
+        return grads[0], grads[1], grads[2], None, None
+
+
+def slot_attention(q: Tensor, k: Tensor, v: Tensor, slots: Tensor, scale: float) -> Tensor:
+    """Each row's multi-head attention over the rows of its slot list (see
+    :class:`SlotAttention`).
+
+    Example:
+        >>> q = k = v = torch.eye(3).view(3, 1, 3)
+        >>> slots = torch.tensor([[0, 1], [1, -1], [2, 0]])
+        >>> slot_attention(q, k, v, slots, scale=0.0)[:, 0]  # equal scores: plain means
+        tensor([[0.5000, 0.5000, 0.0000],
+                [0.0000, 1.0000, 0.0000],
+                [0.5000, 0.0000, 0.5000]])
+    """
+    return SlotAttention.apply(q, k, v, slots, scale)
