@@ -625,7 +625,7 @@ def test_slot_attention_kernels_match_the_textbook_computation(seed, rows, liste
     slots = torch.randint(-1, rows, (rows, listed), generator=g)
     slots[:, 0] = torch.arange(rows)  # every row lists itself, as the encoder's do
     grad = torch.randn(rows, heads, width, generator=g)
-    got = slot_attention(q, k, v, slots, 0.7)
+    got = slot_attention(torch.stack([q, k, v], dim=1), slots, 0.7)
     want = reference_slot_attention(q, k, v, slots, 0.7)
     assert torch.allclose(got, want, atol=1e-5)
     got_grads = torch.autograd.grad(got, (q, k, v), grad)

@@ -144,8 +144,7 @@ class NeighbourhoodAttentionLayer(_FoldedAttention):
         weight = torch.cat([self.query.weight, self.key.weight, self.value.weight])
         bias = torch.cat([self.query.bias, torch.zeros_like(self.query.bias), self.value.bias])
         qkv = F.linear(self.norm_attn(x), weight, bias).view(r, 3, h, hd)
-        attended = slot_attention(qkv[:, 0], qkv[:, 1], qkv[:, 2], listed,
-                                  1.0 / math.sqrt(hd))
+        attended = slot_attention(qkv, listed, 1.0 / math.sqrt(hd))
         return self._residual(x, attended.reshape(r, d))
 
     def forward_dense(self, x: Tensor, slot_bias: Tensor) -> Tensor:

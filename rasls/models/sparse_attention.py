@@ -16,6 +16,7 @@ point. CPU float32 tensors only (the encoder uses the dense form on other device
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -26,11 +27,13 @@ __all__ = ["SlotAttention", "slot_attention"]
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True)
-def _forward_kernel(q: np.ndarray, k: np.ndarray, v: np.ndarray, slots: np.ndarray,
-                    scale: float, out: np.ndarray, weights: np.ndarray) -> None:
+def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.ndarray,
+                    weights: np.ndarray) -> None:
     """``out[m, h] = sum_s w[m, s, h] v[slots[m, s], h]`` with ``w`` the softmax over the listed
     rows of ``scale * q[m, h] . k[slots[m, s], h]``; ``slots[m, s] < 0`` is not listed (weight
-    0). ``q, k, v, out``: ``[M, H, D]``; ``weights``: ``[M, S, H]`` (kept for the backward)."""
+    0). ``qkv``: ``[M, 3, H, D]`` (queries, keys, values); ``out``: ``[M, H, D]``; ``weights``:
+    ``[M, S, H]`` (kept for the backward)."""
+    q, k, v = qkv[:, 0], qkv[:, 1], qkv[:, 2]
     rows, heads, width = q.shape
     listed = slots.shape[1]
     scores = np.empty(listed, dtype=np.float32)
@@ -66,11 +69,12 @@ def _forward_kernel(q: np.ndarray, k: np.ndarray, v: np.ndarray, slots: np.ndarr
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True)
-def _backward_kernel(q: np.ndarray, k: np.ndarray, v: np.ndarray, slots: np.ndarray,
-                     scale: float, weights: np.ndarray, grad_out: np.ndarray,
-                     grad_q: np.ndarray, grad_k: np.ndarray, grad_v: np.ndarray) -> None:
-    """The gradients of :func:`_forward_kernel` with respect to ``q``, ``k`` and ``v`` (the
-    last two accumulated over every row that lists them; all three zeroed by the caller)."""
+def _backward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, weights: np.ndarray,
+                     grad_out: np.ndarray, grad_qkv: np.ndarray) -> None:
+    """The gradient of :func:`_forward_kernel` with respect to ``qkv`` (keys and values
+    accumulated over every row that lists them; ``grad_qkv`` zeroed by the caller)."""
+    q, k, v = qkv[:, 0], qkv[:, 1], qkv[:, 2]
+    grad_q, grad_k, grad_v = grad_qkv[:, 0], grad_qkv[:, 1], grad_qkv[:, 2]
     rows, heads, width = q.shape
     listed = slots.shape[1]
     grad_w = np.empty(listed, dtype=np.float32)
@@ -99,43 +103,41 @@ def _backward_kernel(q: np.ndarray, k: np.ndarray, v: np.ndarray, slots: np.ndar
 
 
 class SlotAttention(torch.autograd.Function):
-    """``forward(q, k, v, slots, scale)``: ``q, k, v`` float32 ``[M, H, D]`` on the CPU,
-    ``slots`` int64 ``[M, S]`` (row indices; negative: no slot), returns ``[M, H, D]``.
-    Differentiable in ``q``, ``k`` and ``v``."""
+    """``forward(qkv, slots, scale)``: ``qkv`` float32 ``[M, 3, H, D]`` on the CPU (queries,
+    keys and values of every row), ``slots`` int64 ``[M, S]`` (row indices; negative: no slot),
+    returns ``[M, H, D]``. Differentiable in ``qkv``."""
 
     @staticmethod
-    def forward(ctx, q: Tensor, k: Tensor, v: Tensor, slots: Tensor,
-                scale: float) -> Tensor:
-        q, k, v = (t.detach().contiguous() for t in (q, k, v))
+    def forward(ctx: Any, qkv: Tensor, slots: Tensor, scale: float) -> Tensor:
+        qkv = qkv.detach().contiguous()
         slots = slots.contiguous()
-        out = torch.empty_like(q)
-        weights = torch.empty(slots.shape[0], slots.shape[1], q.shape[1], dtype=q.dtype)
-        _forward_kernel(q.numpy(), k.numpy(), v.numpy(), slots.numpy(), float(scale),
-                        out.numpy(), weights.numpy())
-        ctx.save_for_backward(q, k, v, slots, weights)
+        rows, _, heads, width = qkv.shape
+        out = qkv.new_empty(rows, heads, width)
+        weights = qkv.new_empty(rows, slots.shape[1], heads)
+        _forward_kernel(qkv.numpy(), slots.numpy(), float(scale), out.numpy(), weights.numpy())
+        ctx.save_for_backward(qkv, slots, weights)
         ctx.scale = float(scale)
         return out
 
     @staticmethod
-    def backward(ctx, grad_out: Tensor) -> tuple[Tensor | None, ...]:
-        q, k, v, slots, weights = ctx.saved_tensors
-        grads = [torch.zeros_like(q), torch.zeros_like(k), torch.zeros_like(v)]
-        _backward_kernel(q.numpy(), k.numpy(), v.numpy(), slots.numpy(), ctx.scale,
-                         weights.numpy(), grad_out.detach().contiguous().numpy(),
-                         *(g.numpy() for g in grads))
-        return grads[0], grads[1], grads[2], None, None
+    def backward(ctx: Any, grad_out: Tensor) -> tuple[Tensor | None, ...]:
+        qkv, slots, weights = ctx.saved_tensors
+        grad_qkv = torch.zeros_like(qkv)
+        _backward_kernel(qkv.numpy(), slots.numpy(), ctx.scale, weights.numpy(),
+                         grad_out.detach().contiguous().numpy(), grad_qkv.numpy())
+        return grad_qkv, None, None
 
 
-def slot_attention(q: Tensor, k: Tensor, v: Tensor, slots: Tensor, scale: float) -> Tensor:
+def slot_attention(qkv: Tensor, slots: Tensor, scale: float) -> Tensor:
     """Each row's multi-head attention over the rows of its slot list (see
-    :class:`SlotAttention`).
+    :class:`SlotAttention`): ``qkv [M, 3, H, D]``, ``slots [M, S]``, returns ``[M, H, D]``.
 
     Example:
-        >>> q = k = v = torch.eye(3).view(3, 1, 3)
+        >>> rows = torch.eye(3).view(3, 1, 1, 3).expand(3, 3, 1, 3)  # q = k = v
         >>> slots = torch.tensor([[0, 1], [1, -1], [2, 0]])
-        >>> slot_attention(q, k, v, slots, scale=0.0)[:, 0]  # equal scores: plain means
+        >>> slot_attention(rows, slots, scale=0.0)[:, 0]  # equal scores: plain means
         tensor([[0.5000, 0.5000, 0.0000],
                 [0.0000, 1.0000, 0.0000],
                 [0.5000, 0.0000, 0.5000]])
     """
-    return SlotAttention.apply(q, k, v, slots, scale)
+    return SlotAttention.apply(qkv, slots, scale)
