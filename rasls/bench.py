@@ -292,7 +292,7 @@ def _collector_steps_per_s(env_fn: Callable[[], object], actor: torch.nn.Module,
     return frames / wall
 
 
-SAC_TIMED_UPDATES = 3
+SAC_TIMED_UPDATES = 5
 """Updates timed per design and batch size (their median is reported)."""
 SAC_BATCH_SIZES = (16, 32, 64, 128)
 """Batch sizes of ``sac_update_ms_per_sample_by_batch`` (the training design)."""
