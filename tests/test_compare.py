@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 import torch
@@ -90,3 +91,13 @@ def test_shipped_policies_load_and_act_validly(name):
     with torch.no_grad():
         action = actor(td)["action"]
     assert td["action_mask"].gather(-1, action.unsqueeze(-1)).all()
+
+
+def test_two_runs_policy_files_keep_their_own_names():
+    """Two ``policy.pt`` of different runs are two methods, not one overwriting the other."""
+    from rasls.training.compare import method_names
+
+    names = method_names([Path("runs/a/policy.pt"), Path("runs/b/policy.pt"),
+                          Path("policies/rasls.pt")])
+    assert names == {"a/policy": Path("runs/a/policy.pt"), "b/policy": Path("runs/b/policy.pt"),
+                     "rasls": Path("policies/rasls.pt")}

@@ -67,6 +67,19 @@ def run_method(scene: Scene, actor: torch.nn.Module | None, chain: dict[str, Any
         env.close()
 
 
+def method_names(paths: Sequence[Path]) -> dict[str, Path]:
+    """Each policy file under a name of its own: its stem (``policies/rasls.pt`` -> ``rasls``),
+    or ``<folder>/<stem>`` where stems repeat (two runs' ``policy.pt``).
+
+    Example:
+        >>> list(method_names([Path("a/policy.pt"), Path("b/policy.pt"), Path("p/rasls.pt")]))
+        ['a/policy', 'b/policy', 'rasls']
+    """
+    stems = [p.stem for p in paths]
+    return {(f"{p.parent.name}/{p.stem}" if stems.count(p.stem) > 1 else p.stem): p
+            for p in paths}
+
+
 def compare(policies: dict[str, Path], scenes: list[Scene], episodes: int, max_steps: int,
             seed: int, include_random: bool) -> dict[str, dict]:
     methods: dict[str, tuple[torch.nn.Module | None, dict[str, Any], dict[str, Any]]] = {}
@@ -106,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for key in ("episodes", "max_steps"):
             if args[key] < 1:
                 raise UsageError(f"{key}={args[key]}: must be at least 1")
-        policies = {Path(p).stem: Path(p) for p in args["policies"]}
+        policies = method_names([Path(p) for p in args["policies"]])
         for path in policies.values():
             if not path.is_file():
                 raise UsageError(f"policies: {path}: no such file")
