@@ -10,8 +10,8 @@ with any leading batch shape ``[*B]`` (``[]``, ``[B]``, ``[B, T]``, ...), flatte
 - ``current_node`` ``int64 [*B, 1]`` the robot's node, in ``[0, N)``.
 
 *Encoder*: ``Linear(F, d)`` then ``num_layers`` pre-norm transformer layers in which each node
-(query) attends only to itself and its valid neighbour slots (keys and values gathered through
-``neighbors``): ``O(N k d)`` per layer, no dense ``N x N`` attention. A slot is a key only when
+(query) attends only to itself and its valid neighbour slots (keys and values read through
+``neighbors``; see :class:`GraphBackbone` for the three computations of it). A slot is a key only when
 ``neighbor_mask`` holds it *and* its node is active; the node itself is always a key, so no
 attention row is empty. A masked-out slot's index is replaced by the node's own, so an active
 node never gathers an inactive node or the content of a masked-out slot: neither reaches an
@@ -27,7 +27,9 @@ active nodes, giving a context ``c``; the state vector is ``[c, h_current]`` (``
 ``neighbors[current_node]``: :class:`PointerActorNet` scores them with a single-head pointer
 (``logit_clip * tanh(q . k / sqrt(d))``) into ``logits [*B, k]``; :class:`QValueNet` (separate
 weights, same encoder/decoder) maps ``[state, slot key]`` through an MLP to one Q per slot,
-``action_value [*B, k]``. Neither applies ``action_mask``: the actor's distribution does.
+``action_value [*B, k]``; :class:`SharedActorCritic` puts the pointer and twin Q heads
+(:class:`TwinQHeads`) on one encoder, as training uses them. None applies ``action_mask``: the
+actor's distribution does.
 """
 
 from __future__ import annotations
@@ -238,16 +240,19 @@ class GraphBackbone(nn.Module):
 
     ``config.attention`` picks how the encoder computes the same function:
 
-    - ``"dense"`` (default): each sample's active nodes on a padded ``[B, A, d]`` layout
-      (``A`` = the most active nodes of any sample in the batch), the slot lists as a boolean
-      ``[A, A]`` adjacency mask, one fused masked attention per layer
+    - ``"sparse"`` (default): the active nodes of the whole batch as one list of rows, each
+      attending to the rows of its slot list in fused CPU kernels
+      (:meth:`NeighbourhoodAttentionLayer.forward_listed`); on a GPU, the dense form;
+    - ``"dense"``: each sample's active nodes on a padded ``[B, A, d]`` layout (``A`` = the
+      most active nodes of any sample in the batch), the slot lists as an additive ``[A, A]``
+      adjacency bias, one fused masked attention per layer
       (:meth:`NeighbourhoodAttentionLayer.forward_dense`); a batch of mixed graph sizes is
       sorted by active nodes and padded in buckets of at least
       ``config.attention_bucket_samples``;
     - ``"gather"``: the active rows of the whole batch as one list, each row's slots gathered
       (:meth:`NeighbourhoodAttentionLayer.forward`).
 
-    Under ``torch.export`` or ``vmap`` (which cannot trace a data-dependent shape) both run the
+    Under ``torch.export`` or ``vmap`` (which cannot trace a data-dependent shape) all run the
     gather form on all ``N`` rows, inactive ones computed and zeroed.
     """
 
