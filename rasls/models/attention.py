@@ -11,9 +11,9 @@ with any leading batch shape ``[*B]`` (``[]``, ``[B]``, ``[B, T]``, ...), flatte
 
 *Encoder*: ``Linear(F, d)`` then ``num_layers`` pre-norm transformer layers in which each node
 (query) attends only to itself and its valid neighbour slots (keys and values read through
-``neighbors``; see :class:`GraphBackbone` for the three computations of it). A slot is a key only when
-``neighbor_mask`` holds it *and* its node is active; the node itself is always a key, so no
-attention row is empty. A masked-out slot's index is replaced by the node's own, so an active
+``neighbors``; see :class:`GraphBackbone` for the three computations of it). A slot is a key
+only when ``neighbor_mask`` holds it *and* its node is active; the node itself is always a key,
+so no attention row is empty. A masked-out slot's index is replaced by the node's own, so an active
 node never gathers an inactive node or the content of a masked-out slot: neither reaches an
 active node's result. Inactive nodes' embeddings are zeroed on input and on output.
 
