@@ -31,10 +31,10 @@ def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.nd
                     weights: np.ndarray) -> None:
     """``out[m, h] = sum_s w[m, s, h] v[slots[m, s], h]`` with ``w`` the softmax over the listed
     rows of ``scale * q[m, h] . k[slots[m, s], h]``; ``slots[m, s] < 0`` is not listed (weight
-    0). ``qkv``: ``[M, 3, H, D]`` (queries, keys, values); ``out``: ``[M, H, D]``; ``weights``:
-    ``[M, S, H]`` (kept for the backward)."""
-    q, k, v = qkv[:, 0], qkv[:, 1], qkv[:, 2]
-    rows, heads, width = q.shape
+    0). ``qkv``: C-contiguous ``[M, 3, H, D]`` (queries, keys, values); ``out``: ``[M, H, D]``;
+    ``weights``: ``[M, S, H]`` (kept for the backward). Indexed on the 4-d array itself, so
+    that the innermost loops run over contiguous memory and vectorise."""
+    rows, _, heads, width = qkv.shape
     listed = slots.shape[1]
     scores = np.empty(listed, dtype=np.float32)
     for m in range(rows):
@@ -46,7 +46,7 @@ def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.nd
                     continue
                 acc = np.float32(0.0)
                 for e in range(width):
-                    acc += q[m, h, e] * k[j, h, e]
+                    acc += qkv[m, 0, h, e] * qkv[j, 1, h, e]
                 scores[s] = acc * scale
                 top = max(top, scores[s])
             total = np.float32(0.0)
@@ -65,7 +65,7 @@ def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.nd
                 w = weights[m, s, h] / total
                 weights[m, s, h] = w
                 for e in range(width):
-                    out[m, h, e] += w * v[j, h, e]
+                    out[m, h, e] += w * qkv[j, 2, h, e]
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True)
@@ -73,9 +73,7 @@ def _backward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, weights: 
                      grad_out: np.ndarray, grad_qkv: np.ndarray) -> None:
     """The gradient of :func:`_forward_kernel` with respect to ``qkv`` (keys and values
     accumulated over every row that lists them; ``grad_qkv`` zeroed by the caller)."""
-    q, k, v = qkv[:, 0], qkv[:, 1], qkv[:, 2]
-    grad_q, grad_k, grad_v = grad_qkv[:, 0], grad_qkv[:, 1], grad_qkv[:, 2]
-    rows, heads, width = q.shape
+    rows, _, heads, width = qkv.shape
     listed = slots.shape[1]
     grad_w = np.empty(listed, dtype=np.float32)
     for m in range(rows):
@@ -88,8 +86,8 @@ def _backward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, weights: 
                 acc = np.float32(0.0)
                 w = weights[m, s, h]
                 for e in range(width):
-                    acc += grad_out[m, h, e] * v[j, h, e]
-                    grad_v[j, h, e] += w * grad_out[m, h, e]
+                    acc += grad_out[m, h, e] * qkv[j, 2, h, e]
+                    grad_qkv[j, 2, h, e] += w * grad_out[m, h, e]
                 grad_w[s] = acc
                 mean += w * acc
             for s in range(listed):
@@ -98,8 +96,8 @@ def _backward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, weights: 
                     continue
                 grad_score = weights[m, s, h] * (grad_w[s] - mean) * scale
                 for e in range(width):
-                    grad_q[m, h, e] += grad_score * k[j, h, e]
-                    grad_k[j, h, e] += grad_score * q[m, h, e]
+                    grad_qkv[m, 0, h, e] += grad_score * qkv[j, 1, h, e]
+                    grad_qkv[j, 1, h, e] += grad_score * qkv[m, 0, h, e]
 
 
 class SlotAttention(torch.autograd.Function):
