@@ -12,7 +12,8 @@ Two designs are timed on the same sampled batches, alternately, in one process:
 - ``first``: the project's first design, a :class:`~rasls.losses.MaskedDiscreteSACLoss` over a
   separate actor and two separate Q networks (an encoder each), with the gather attention.
 
-Each update is one replay sample, the loss, the backward pass and one optimiser step.
+Each update is one replay sample, the loss, the backward pass and one optimiser step; each timed
+update follows an untimed one of the same design (training runs its updates in a row).
 """
 
 from __future__ import annotations
@@ -106,8 +107,12 @@ def update_timings(transitions: TensorDictBase, graph: GraphAugmentation, preset
         sampled = time.perf_counter() - start
         nodes.append(float(batch["node_mask"].sum(-1).float().mean()))
         for name, update in designs.items():
-            start = time.perf_counter()
+            # Each timed update follows an untimed one of the same design, as in training's
+            # runs of updates: the memory the other design freed is not this one's to reuse.
             update(batch.clone())
+            copy = batch.clone()  # the losses write into their batch
+            start = time.perf_counter()
+            update(copy)
             if repeat:
                 times[name].append(sampled + time.perf_counter() - start)
     out = {"active_nodes": statistics.fmean(nodes)}
