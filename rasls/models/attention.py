@@ -134,6 +134,13 @@ class NeighbourhoodAttentionLayer(_FoldedAttention):
         mixed = torch.bmm(weights.permute(1, 2, 0), gathered)  # [M, h, d]
         return self._residual(x, self._attended(mixed).view(b, n, d))
 
+    def _projections(self, x: Tensor) -> Tensor:
+        """``[..., 3 d]``: the query, key and value projections of the normalised ``x`` in one
+        product (the key has no bias)."""
+        weight = torch.cat([self.query.weight, self.key.weight, self.value.weight])
+        bias = torch.cat([self.query.bias, torch.zeros_like(self.query.bias), self.value.bias])
+        return F.linear(self.norm_attn(x), weight, bias)
+
     def forward_listed(self, x: Tensor, listed: Tensor) -> Tensor:
         """The same layer on the rows of a whole batch: ``x`` ``float [R, d]``, ``listed``
         ``int64 [R, S]`` (the rows each row attends to, itself included; ``-1``: no slot).
@@ -143,9 +150,7 @@ class NeighbourhoodAttentionLayer(_FoldedAttention):
         """
         r, d = x.shape
         h, hd = self.num_heads, self.head_dim
-        weight = torch.cat([self.query.weight, self.key.weight, self.value.weight])
-        bias = torch.cat([self.query.bias, torch.zeros_like(self.query.bias), self.value.bias])
-        qkv = F.linear(self.norm_attn(x), weight, bias).view(r, 3, h, hd)
+        qkv = self._projections(x).view(r, 3, h, hd)
         attended = slot_attention(qkv, listed, 1.0 / math.sqrt(hd))
         return self._residual(x, attended.reshape(r, d))
 
@@ -163,9 +168,7 @@ class NeighbourhoodAttentionLayer(_FoldedAttention):
         """
         b, a, d = x.shape
         h, hd = self.num_heads, self.head_dim
-        weight = torch.cat([self.query.weight, self.key.weight, self.value.weight])
-        bias = torch.cat([self.query.bias, torch.zeros_like(self.query.bias), self.value.bias])
-        qkv = F.linear(self.norm_attn(x), weight, bias)  # one product for the three projections
+        qkv = self._projections(x)
         q, k, v = qkv.view(b, a, 3, h, hd).permute(2, 0, 3, 1, 4).unbind(0)  # [B, h, A, hd]
         attended = F.scaled_dot_product_attention(q, k, v, attn_mask=slot_bias)
         return self._residual(x, attended.transpose(1, 2).reshape(b, a, d))
@@ -482,6 +485,16 @@ def _flatten(node_features: Tensor, node_mask: Tensor, neighbors: Tensor, neighb
     )
 
 
+def _q_head(embed_dim: int) -> nn.Sequential:
+    """The per-slot critic MLP: ``[state, slot key]`` (``3 d``) to one Q value."""
+    return nn.Sequential(nn.Linear(3 * embed_dim, embed_dim), nn.ReLU(), nn.Linear(embed_dim, 1))
+
+
+def _state_slot_pairs(state: Tensor, slot_keys: Tensor) -> Tensor:
+    """``[B, k, 3 d]``: the state ``[B, 2 d]`` beside each slot key ``[B, k, d]``."""
+    return torch.cat([state.unsqueeze(1).expand(-1, slot_keys.shape[1], -1), slot_keys], dim=-1)
+
+
 class PointerActorNet(nn.Module):
     """Actor network: unnormalised ``logits`` ``float32 [*B, k]`` over the current node's slots.
 
@@ -540,12 +553,10 @@ class TwinQHeads(nn.Module):
     def __init__(self, config: ModelConfig, num_q: int = 2) -> None:
         super().__init__()
         d = config.embed_dim
-        self.heads = nn.ModuleList(
-            nn.Sequential(nn.Linear(3 * d, d), nn.ReLU(), nn.Linear(d, 1)) for _ in range(num_q))
+        self.heads = nn.ModuleList(_q_head(d) for _ in range(num_q))
 
     def forward(self, state: Tensor, slot_keys: Tensor) -> Tensor:
-        pairs = torch.cat([state.unsqueeze(1).expand(-1, slot_keys.shape[1], -1), slot_keys],
-                          dim=-1)  # [B, k, 3 d]
+        pairs = _state_slot_pairs(state, slot_keys)
         return torch.stack([head(pairs).squeeze(-1) for head in self.heads])
 
 
@@ -612,13 +623,11 @@ class QValueNet(nn.Module):
         super().__init__()
         d = config.embed_dim
         self.backbone = GraphBackbone(config, num_features)
-        self.head = nn.Sequential(nn.Linear(3 * d, d), nn.ReLU(), nn.Linear(d, 1))
+        self.head = _q_head(d)
 
     def forward(self, node_features: Tensor, node_mask: Tensor, neighbors: Tensor,
                 neighbor_mask: Tensor, current_node: Tensor) -> Tensor:
         batch_shape, flat = _flatten(node_features, node_mask, neighbors, neighbor_mask,
                                      current_node)
-        state, slot_keys = self.backbone(*flat)
-        state = state.unsqueeze(1).expand(-1, slot_keys.shape[1], -1)
-        q = self.head(torch.cat([state, slot_keys], dim=-1)).squeeze(-1)  # [B, k]
+        q = self.head(_state_slot_pairs(*self.backbone(*flat))).squeeze(-1)  # [B, k]
         return q.reshape(*batch_shape, q.shape[-1])

@@ -193,8 +193,8 @@ def truncate_scalar_logs(log_dir: Path, frames: int) -> None:
     ``frames`` (a resumed run logs those steps again)."""
     for path in sorted((Path(log_dir) / "scalars").glob("*.csv")):
         lines = path.read_text().splitlines(keepends=True)
-        kept = [line for line in lines if _logged_step(line) is not None
-                and _logged_step(line) <= frames]
+        kept = [line for line in lines if (step := _logged_step(line)) is not None
+                and step <= frames]
         tmp = path.with_name(f".{path.name}.tmp")
         tmp.write_text("".join(kept))
         tmp.replace(path)

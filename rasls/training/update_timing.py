@@ -38,6 +38,9 @@ from rasls.transforms import GraphAugmentation
 
 __all__ = ["late_episode_transitions", "update_timings"]
 
+TIMING_LEARNING_RATE = 1e-4
+"""Adam's learning rate in the timed updates (it does not change their cost)."""
+
 
 def late_episode_transitions(scene: Scene, config: WorldConfig, seed: int,
                              max_steps: int = 64) -> tuple[TensorDictBase, GraphAugmentation]:
@@ -66,7 +69,7 @@ def late_episode_transitions(scene: Scene, config: WorldConfig, seed: int,
 
 def _update_fn(loss: torch.nn.Module, parameters: list[torch.nn.Parameter]
                ) -> Callable[[TensorDictBase], None]:
-    optimiser = torch.optim.Adam(parameters, lr=1e-4)
+    optimiser = torch.optim.Adam(parameters, lr=TIMING_LEARNING_RATE)
 
     def update(batch: TensorDictBase) -> None:
         out = loss(batch)
