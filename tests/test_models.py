@@ -634,6 +634,31 @@ def test_slot_attention_kernels_match_the_textbook_computation(seed, rows, liste
         assert torch.allclose(a, b, atol=1e-4)
 
 
+@pytest.mark.parametrize("threads", [2, 3])
+def test_slot_attention_kernels_give_one_threads_results_on_several(threads) -> None:
+    """The threads split rows (forward) and heads (backward) between them: no race may change
+    a value, so several threads reproduce one thread's outputs and gradients bit for bit."""
+    from rasls.models.sparse_attention import slot_attention
+
+    g = torch.Generator().manual_seed(3)
+    rows, heads = 400, 4
+    qkv = torch.randn(rows, 3, heads, 5, generator=g, requires_grad=True)
+    slots = torch.randint(-1, rows, (rows, 7), generator=g)
+    slots[:, 0] = torch.arange(rows)
+    grad = torch.randn(rows, heads, 5, generator=g)
+    previous = torch.get_num_threads()
+    results = []
+    try:
+        for n in (1, threads):
+            torch.set_num_threads(n)
+            out = slot_attention(qkv, slots, 0.4)
+            results.append((out, *torch.autograd.grad(out, qkv, grad)))
+    finally:
+        torch.set_num_threads(previous)
+    for a, b in zip(*results, strict=True):
+        assert torch.equal(a, b)
+
+
 def test_a_policy_file_of_the_gather_form_loads_into_the_default_form() -> None:
     """Same parameters, same outputs: files written before the other forms load unchanged."""
     old = make_actor(dataclasses.replace(SMALL, attention="gather"), F, K)

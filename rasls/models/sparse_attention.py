@@ -9,6 +9,10 @@ head, the scores of its listed rows, their softmax and the weighted sum of their
 the exact gradients of all three inputs, without materialising anything larger than the
 inputs.
 
+The kernels run on as many threads as torch does (``torch.get_num_threads()``): the forward pass
+splits the rows between them, the backward pass the heads (each head's gradients are written by
+one thread only, so the scattered accumulation into keys and values needs no locks).
+
 :class:`SlotAttention` is the ``torch.autograd.Function``; :func:`slot_attention` its entry
 point. CPU float32 tensors only (the encoder uses the dense form on other devices).
 """
@@ -26,7 +30,7 @@ from torch import Tensor
 __all__ = ["SlotAttention", "slot_attention"]
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, fastmath=True, parallel=True)
 def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.ndarray,
                     weights: np.ndarray) -> None:
     """``out[m, h] = sum_s w[m, s, h] v[slots[m, s], h]`` with ``w`` the softmax over the listed
@@ -36,8 +40,8 @@ def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.nd
     that the innermost loops run over contiguous memory and vectorise."""
     rows, _, heads, width = qkv.shape
     listed = slots.shape[1]
-    scores = np.empty(listed, dtype=np.float32)
-    for m in range(rows):
+    for m in numba.prange(rows):
+        scores = np.empty(listed, dtype=np.float32)
         for h in range(heads):
             top = -np.inf
             for s in range(listed):
@@ -68,16 +72,16 @@ def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.nd
                     out[m, h, e] += w * qkv[j, 2, h, e]
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, fastmath=True, parallel=True)
 def _backward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, weights: np.ndarray,
                      grad_out: np.ndarray, grad_qkv: np.ndarray) -> None:
     """The gradient of :func:`_forward_kernel` with respect to ``qkv`` (keys and values
     accumulated over every row that lists them; ``grad_qkv`` zeroed by the caller)."""
     rows, _, heads, width = qkv.shape
     listed = slots.shape[1]
-    grad_w = np.empty(listed, dtype=np.float32)
-    for m in range(rows):
-        for h in range(heads):
+    for h in numba.prange(heads):
+        grad_w = np.empty(listed, dtype=np.float32)
+        for m in range(rows):
             mean = np.float32(0.0)
             for s in range(listed):
                 j = slots[m, s]
@@ -100,6 +104,11 @@ def _backward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, weights: 
                     grad_qkv[j, 1, h, e] += grad_score * qkv[m, 0, h, e]
 
 
+def _use_torch_threads() -> None:
+    """Run the kernels on torch's thread count (capped at numba's pool)."""
+    numba.set_num_threads(max(1, min(torch.get_num_threads(), numba.config.NUMBA_NUM_THREADS)))
+
+
 class SlotAttention(torch.autograd.Function):
     """``forward(qkv, slots, scale)``: ``qkv`` float32 ``[M, 3, H, D]`` on the CPU (queries,
     keys and values of every row), ``slots`` int64 ``[M, S]`` (row indices; negative: no slot),
@@ -112,6 +121,7 @@ class SlotAttention(torch.autograd.Function):
         rows, _, heads, width = qkv.shape
         out = qkv.new_empty(rows, heads, width)
         weights = qkv.new_empty(rows, slots.shape[1], heads)
+        _use_torch_threads()
         _forward_kernel(qkv.numpy(), slots.numpy(), float(scale), out.numpy(), weights.numpy())
         ctx.save_for_backward(qkv, slots, weights)
         ctx.scale = float(scale)
@@ -121,6 +131,7 @@ class SlotAttention(torch.autograd.Function):
     def backward(ctx: Any, grad_out: Tensor) -> tuple[Tensor | None, ...]:
         qkv, slots, weights = ctx.saved_tensors
         grad_qkv = torch.zeros_like(qkv)
+        _use_torch_threads()
         _backward_kernel(qkv.numpy(), slots.numpy(), ctx.scale, weights.numpy(),
                          grad_out.detach().contiguous().numpy(), grad_qkv.numpy())
         return grad_qkv, None, None

@@ -8,7 +8,7 @@ frontier planner's goal), the kind of state a trained policy spends most of an e
 Two designs are timed on the same sampled batches, alternately, in one process:
 
 - ``shared``: the training's :class:`~rasls.losses.SharedTrunkSACLoss` over a
-  :class:`~rasls.models.SharedActorCritic` with the dense attention;
+  :class:`~rasls.models.SharedActorCritic` with the default (sparse) attention;
 - ``first``: the project's first design, a :class:`~rasls.losses.MaskedDiscreteSACLoss` over a
   separate actor and two separate Q networks (an encoder each), with the gather attention.
 
