@@ -1,6 +1,7 @@
 # Root config of `python -m rasls.train`. Groups hold one concern each; an experiment
 # (configs/experiment/*.yaml) overrides across groups. Units are in the key names.
 defaults:
+  - rasls_train_schema
   - env: office
   - model: cpu
   - loss: masked_sac

@@ -38,7 +38,7 @@ def make_env(scene: Any = "train", chain: Any = None, procedural: Any = None,
     world = from_mapping(WorldConfig, config)
     scenes = resolve_scenes(scene, procedural=procedural)
     if isinstance(scenes, ProceduralScenes):  # offices sized for the map, passable for the robot
-        scenes.config.check_map(world.mapping.map_size_m)
+        scenes.config.check_map(world.mapping.map_size_m, "procedural")
         scenes = ProceduralScenes(scenes.config, robot_radius_m=world.robot.radius_m)
     env = RASLSEnv(scenes, world)
     return transformed_env(env, chain_config)

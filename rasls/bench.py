@@ -1,13 +1,19 @@
 """``python -m rasls.bench``: speed figures of the office world, printed as one JSON object.
 
-    python -m rasls.bench [steps=40] [repeats=200] [scene=val] [camera=WIDTHxHEIGHT]
-                          [training=true] [slam=true] [environment=true] [collector=true]
+    python -m rasls.bench [steps=40] [repeats=200] [scene=val] [training=true] [slam=true]
+                          [environment=true] [collector=true] [world.camera.width_px=160 ...]
 
 ``environment=false`` skips the environment, graph, reward and scene figures,
-``collector=false`` the collector and actor throughput, ``slam=false`` the SLAM figures.
+``collector=false`` the collector and actor throughput, ``slam=false`` the SLAM figures;
+``world.*`` sets the world (:class:`rasls.config.WorldConfig`, e.g. ``world.camera.width_px=160
+world.camera.height_px=120`` for a larger camera image). ``--help`` lists every key.
 
 Measured on the first scene of ``scene`` (the embedded validation set by default) with the lidar
 and camera at their configured rates during motion, all in one process on one thread:
+
+- ``cli_help_s``: ``python -m rasls.evaluate --help`` in a fresh interpreter (median of three);
+- ``first_call_s``: the first decision steps of a fresh standard environment (numba
+  compilation or its cache included), timed before the figures below, which run warm;
 
 - ``decision_steps_per_s``: steps per wall second of the standard environment (the transform
   chain of :mod:`rasls.env.chain`: graph, semantic code, reward terms) with random valid
@@ -53,10 +59,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import logging
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -64,17 +69,43 @@ from torchrl.envs.utils import step_mdp
 
 from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.baselines.random_waypoint import RandomWaypointPlanner
-from rasls.cli import UsageError, parse_key_values
-from rasls.config import WorldConfig
+from rasls.config import WorldConfig, require_int
 from rasls.env.chain import ChainConfig, transformed_env
-from rasls.env.gym import resolve_scenes
 from rasls.env.simulation import OfficeSimulation
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.scene import Scene
+from rasls.scene.resolve import resolve_scenes
+from rasls.structured import EXIT_USAGE, command
 from rasls.transforms import GraphAugmentation, filter_new_area
 
-DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": "",
-            "training": True, "slam": True, "environment": True, "collector": True}
+
+@dataclasses.dataclass
+class BenchArgs:
+    """The keys of ``python -m rasls.bench``."""
+
+    steps: int = 40
+    """Decision steps of the environment figures (and collector frames)."""
+    repeats: int = 200
+    """Repetitions of the per-call figures (sensors, rewards, graph)."""
+    scene: str = "val"
+    """Scene source; the first scene is measured."""
+    seed: int = 0
+    """Seed of the environments and networks."""
+    training: bool = True
+    """Policy forward, SAC update, replay and collector figures."""
+    slam: bool = True
+    """The pose-graph SLAM figures."""
+    environment: bool = True
+    """The environment, graph, reward and scene generation figures."""
+    collector: bool = True
+    """The collector and actor throughput (with training)."""
+    world: WorldConfig = dataclasses.field(default_factory=WorldConfig)
+
+    def __post_init__(self) -> None:
+        require_int(self, 1, "steps", "repeats")
+        require_int(self, 0, "seed")
+
+
 SAC_BATCH = {"cpu": 128, "paper": 16}
 """Batch size of the ``sac_update_ms`` figure per preset: the ``paper`` network at batch 128
 needs more than the 24 GB of a 2-core CPU machine."""
@@ -128,18 +159,48 @@ def environment_figures(env: RASLSEnv, steps: int, seed: int) -> dict[str, float
             "simulated_s_per_waypoint": sim_seconds / max(done_steps, 1)}
 
 
+WARMUP_DECISIONS = 3
+"""Decision steps of a fresh environment timed as ``first_call_s`` (numba compilation or cache
+loading included) before the decision figures are measured on warm code."""
+
+
 def decision_figures(env: RASLSEnv, steps: int, seed: int) -> dict[str, float]:
     """Decision steps per wall second of the standard environment (the transform chain of
-    :mod:`rasls.env.chain`) under random valid neighbour-slot actions."""
+    :mod:`rasls.env.chain`) under random valid neighbour-slot actions, after
+    :data:`WARMUP_DECISIONS` steps whose wall time is reported as ``first_call_s``."""
     standard = transformed_env(env, ChainConfig())
+    standard.set_seed(seed)
+    torch.manual_seed(seed)
+    start = time.perf_counter()
+    standard.rollout(WARMUP_DECISIONS, break_when_any_done=False)
+    first_call_s = time.perf_counter() - start
     standard.set_seed(seed)
     torch.manual_seed(seed)
     start = time.perf_counter()
     rollout = standard.rollout(steps, break_when_any_done=False)
     wall = time.perf_counter() - start
     sim_seconds = float(rollout["next", "elapsed_s"].sum())
-    return {"decision_steps_per_s": rollout.shape[0] / wall,
+    return {"first_call_s": first_call_s, "decision_steps_per_s": rollout.shape[0] / wall,
             "realtime_factor_standard_env": sim_seconds / wall}
+
+
+CLI_HELP_REPEATS = 3
+"""Runs of ``python -m rasls.evaluate --help`` whose median is ``cli_help_s``."""
+
+
+def cli_help_s() -> float:
+    """Median wall seconds of ``python -m rasls.evaluate --help`` in a fresh interpreter: what a
+    command costs before it does anything."""
+    import statistics
+    import subprocess
+
+    times = []
+    for _ in range(CLI_HELP_REPEATS):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "rasls.evaluate", "--help"], check=True,
+                       capture_output=True)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
 
 
 GRAPH_LATTICES = ((30, 30), (40, 40), (60, 60))
@@ -269,14 +330,16 @@ def _collector_steps_per_s(env_fn: Callable[[], object], actor: torch.nn.Module,
     from torchrl.weight_update import SharedMemWeightSyncScheme
 
     from rasls.training.config import CollectorSection
+    from rasls.training.start_method import using_start_method
 
     per_batch = CollectorSection().frames_per_batch  # as training collects
     weight_sync = SharedMemWeightSyncScheme(atomic=True)
-    collector = MultiSyncCollector(
-        [env_fn, env_fn], policy=actor, frames_per_batch=per_batch,
-        total_frames=(COLLECTOR_TIMED_BATCHES + 1) * per_batch,
-        exploration_type=ExplorationType.RANDOM, num_threads=1, cat_results="stack",
-        weight_sync_schemes={"policy": weight_sync})
+    with using_start_method("fork"):
+        collector = MultiSyncCollector(
+            [env_fn, env_fn], policy=actor, frames_per_batch=per_batch,
+            total_frames=(COLLECTOR_TIMED_BATCHES + 1) * per_batch,
+            exploration_type=ExplorationType.RANDOM, num_threads=1, cat_results="stack",
+            weight_sync_schemes={"policy": weight_sync})
     collector.set_seed(seed)
     frames, start = 0, None
     try:
@@ -329,8 +392,6 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
     throughput."""
     import functools
 
-    import torch.multiprocessing as mp
-
     import rasls
     from rasls.models import make_actor, model_config, policy_forward_ms
     from rasls.training.config import CollectorSection
@@ -357,7 +418,6 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
     figures.update(sac_update_figures(scene, config, seed))
     if not collector:
         return figures
-    mp.set_start_method("fork", force=True)
     actor = make_actor(model_config("cpu"), num_features, graph.k)
     # Step times vary with the sampled drives: time the single actors over as many steps as
     # the collector collects after its first batch.
@@ -412,28 +472,15 @@ def _rounded(value: object) -> object:
     return value
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+@command(BenchArgs, "rasls.bench", __doc__)
+def main(args: BenchArgs) -> int:
     try:
-        args = parse_key_values(list(sys.argv[1:] if argv is None else argv), DEFAULTS)
-        scene = resolve_scenes(args["scene"])[0]
-        for key in ("steps", "repeats"):
-            if args[key] < 1:
-                raise UsageError(f"{key}={args[key]}: must be at least 1")
-    except (UsageError, ValueError) as err:
+        scene = resolve_scenes(args.scene)[0]
+    except ValueError as err:
         print(f"rasls.bench: {err}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     torch.set_num_threads(1)
-    logging.getLogger("torchrl").setLevel(logging.WARNING)  # stdout carries the JSON alone
-    config = WorldConfig()
-    if args["camera"]:
-        try:
-            width, height = (int(v) for v in args["camera"].lower().split("x"))
-            config = dataclasses.replace(config, camera=dataclasses.replace(
-                config.camera, width_px=width, height_px=height))
-        except ValueError as err:
-            print(f"rasls.bench: camera={args['camera']!r}: expected WIDTHxHEIGHT ({err})",
-                  file=sys.stderr)
-            return 2
+    config = args.world
     env = RASLSEnv(scene, config)
     figures: dict[str, object] = {
         "scene": scene.name, "map_cells": list(env.map_shape),
@@ -441,24 +488,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         "camera_hz": config.camera.rate_hz,
         "camera_px": [config.camera.width_px, config.camera.height_px],
     }
-    if args["environment"]:
-        figures.update(decision_figures(env, args["steps"], args["seed"]))
-        figures.update(environment_figures(env, args["steps"], args["seed"]))
-        figures.update(graph_figures(env, max(1, args["repeats"] // 10)))
-        figures.update(graph_episode_figures(scene, config, args["seed"]))
-        figures.update(reward_figures(env, args["seed"], args["repeats"]))
-        figures.update(scene_generation_figures(args["seed"]))
-    if args["slam"]:
+    figures["cli_help_s"] = cli_help_s()
+    if args.environment:
+        figures.update(decision_figures(env, args.steps, args.seed))
+        figures.update(environment_figures(env, args.steps, args.seed))
+        figures.update(graph_figures(env, max(1, args.repeats // 10)))
+        figures.update(graph_episode_figures(scene, config, args.seed))
+        figures.update(reward_figures(env, args.seed, args.repeats))
+        figures.update(scene_generation_figures(args.seed))
+    if args.slam:
         from rasls.mapping.slam_eval import decision_step_figures, slam_figures
 
-        figures.update(slam_figures(keyframes=300, seed=args["seed"]))
-        figures["slam_decision_step"] = decision_step_figures(steps=8, seed=args["seed"])
-    if args["training"]:
-        figures.update(training_figures(scene, config, args["steps"], args["seed"],
-                                        max(5, args["repeats"] // 10), args["collector"]))
+        figures.update(slam_figures(keyframes=300, seed=args.seed))
+        figures["slam_decision_step"] = decision_step_figures(steps=8, seed=args.seed)
+    if args.training:
+        figures.update(training_figures(scene, config, args.steps, args.seed,
+                                        max(5, args.repeats // 10), args.collector))
     env.reset()
     assert env.sim is not None
-    figures.update(sensor_figures(env.sim, args["repeats"]))
+    figures.update(sensor_figures(env.sim, args.repeats))
     env.close()
     print(json.dumps(_rounded(figures), indent=2))
     return 0

@@ -1,27 +1,48 @@
 """Validated configuration of the office world, its sensors, mapping, navigation and episodes.
 
 Every tunable number of the world lives here, with its unit in the field name or docstring. The
-dataclasses double as Hydra structured configs. Each one checks its values on construction and
+dataclasses double as OmegaConf/Hydra structured configs (``OmegaConf.structured(WorldConfig)``;
+:func:`rasls.structured.build` fills them from nested mappings, :func:`rasls.structured.
+parse_command_line` from ``a.b.c=value`` words). Each one checks its values on construction and
 raises :class:`ConfigError` naming the field and the rule it broke.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
+T = TypeVar("T")
+
 
 class ConfigError(ValueError):
-    """A configuration value is missing, of the wrong kind, or out of range."""
+    """A configuration value is missing, of the wrong kind, or out of range.
+
+    Raised by a range check (:func:`require`), it knows the field (``name``, dotted below its
+    dataclass), the ``value`` and the ``rule``, so that :meth:`under` can name the key as a
+    mapping or command line spells it."""
+
+    def __init__(self, message: str, *, name: str | None = None, value: Any = None,
+                 rule: str | None = None) -> None:
+        super().__init__(message)
+        self.name, self.value, self.rule = name, value, rule
+
+    def under(self, where: str) -> ConfigError:
+        """This error with its key below the dotted key ``where`` (``"env.world.lidar"``)."""
+        if self.name is None:
+            return ConfigError(f"{where}: {self}" if where else str(self))
+        key = f"{where}.{self.name}" if where else self.name
+        return ConfigError(f"{key} = {self.value!r}: {self.rule}", name=key, value=self.value,
+                           rule=self.rule)
 
 
 def require(cond: bool, owner: str, name: str, rule: str, value: Any) -> None:
     """Raise :class:`ConfigError` ``"<owner>.<name> = <value>: <rule>"`` unless ``cond``."""
     if not cond:
-        raise ConfigError(f"{owner}.{name} = {value!r}: {rule}")
+        raise ConfigError(f"{owner}.{name} = {value!r}: {rule}", name=name, value=value,
+                          rule=rule)
 
 
 def is_finite_number(value: Any) -> bool:
@@ -59,7 +80,7 @@ def require_unit_interval(obj: Any, *names: str) -> None:
                 "must lie in [0, 1]", value)
 
 
-@dataclass(frozen=True)
+@dataclass
 class RobotConfig:
     """A TurtleBot3 Waffle Pi sized differential-drive robot, moved kinematically as a unicycle."""
 
@@ -77,7 +98,7 @@ class RobotConfig:
                          "max_angular_speed_radps", "control_period_s")
 
 
-@dataclass(frozen=True)
+@dataclass
 class LidarConfig:
     """A planar 2D lidar cast with pybullet ``rayTestBatch``."""
 
@@ -98,7 +119,7 @@ class LidarConfig:
                 "must be below max_range_m", self.min_range_m)
 
 
-@dataclass(frozen=True)
+@dataclass
 class CameraConfig:
     """A forward-looking depth camera rendered with pybullet's CPU renderer.
 
@@ -133,7 +154,7 @@ class CameraConfig:
         return math.degrees(2 * math.atan(half_h * self.height_px / self.width_px))
 
 
-@dataclass(frozen=True)
+@dataclass
 class DetectorConfig:
     """The segmentation-based detector and its noise model."""
 
@@ -180,7 +201,7 @@ class DetectorConfig:
                 "must be positive lengths, one per semantic class", self.class_depth_prior_m)
 
 
-@dataclass(frozen=True)
+@dataclass
 class MappingConfig:
     """The log-odds occupancy grid and its trinary belief."""
 
@@ -219,7 +240,7 @@ class MappingConfig:
                 self.map_size_m)
 
 
-@dataclass(frozen=True)
+@dataclass
 class NavigationConfig:
     """Global A* planning on the inflated belief and the path follower."""
 
@@ -278,7 +299,7 @@ class NavigationConfig:
                 self.unknown_gap_cells)
 
 
-@dataclass(frozen=True)
+@dataclass
 class EpisodeConfig:
     """Episode budget and termination."""
 
@@ -304,7 +325,7 @@ class EpisodeConfig:
                     "must be an integer >= 1", value)
 
 
-@dataclass(frozen=True)
+@dataclass
 class OdometryNoiseConfig:
     """Wheel-odometry drift: the odometry motion model (Thrun et al., *Probabilistic Robotics*,
     Sec. 5.4) with variances that grow linearly with the motion (a random walk, so the drift over a
@@ -344,7 +365,7 @@ LOOP_ROBUST_KERNELS = ("none", "huber", "cauchy")
 """Values of :attr:`SlamConfig.loop_robust_kernel`."""
 
 
-@dataclass(frozen=True)
+@dataclass
 class SlamConfig:
     """The SLAM back end: ``"oracle"`` (true poses) or ``"pose_graph"``
     (:class:`rasls.mapping.pose_graph.PoseGraphSlam`: keyframes, correlative scan matching on a
@@ -488,7 +509,7 @@ class SlamConfig:
                 self.loop_robust_kernel)
 
 
-@dataclass(frozen=True)
+@dataclass
 class WorldConfig:
     """Everything the waypoint environment needs besides the scene."""
 
@@ -503,61 +524,14 @@ class WorldConfig:
     slam: SlamConfig = field(default_factory=SlamConfig)
 
 
-T = TypeVar("T")
-
-
 def from_mapping(cls: type[T], values: Mapping[str, Any] | None, where: str = "") -> T:
-    """Build config ``cls`` from a (possibly nested) mapping, refusing unknown keys by name.
+    """Config ``cls`` from a (possibly nested, partial) mapping of its fields; see
+    :func:`rasls.structured.build`.
 
     Example:
         >>> from_mapping(WorldConfig, {"lidar": {"max_range_m": 5.0}}).lidar.max_range_m
         5.0
     """
-    where = where or cls.__name__
-    if values is not None and not isinstance(values, Mapping):
-        raise ConfigError(f"{where} = {values!r}: must be a mapping of {cls.__name__} fields")
-    values = dict(values or {})
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - set(fields))
-    if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {unknown}; known: {sorted(fields)}")
-    kwargs: dict[str, Any] = {}
-    for name, value in values.items():
-        ftype = fields[name].type
-        type_name = ftype if isinstance(ftype, str) else getattr(ftype, "__name__", "")
-        sub = _CONFIG_CLASSES.get(type_name)
-        if sub is None or isinstance(value, sub):
-            kwargs[name] = value
-        elif isinstance(value, Mapping):
-            kwargs[name] = from_mapping(sub, value, f"{where}.{name}")
-        else:
-            raise ConfigError(f"{where}.{name} = {value!r}: must be a mapping of "
-                              f"{sub.__name__} fields")
-    try:
-        return cls(**kwargs)
-    except TypeError as err:
-        raise ConfigError(f"{where}: {err}") from err
+    from rasls.structured import build
 
-
-def merge_overrides(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
-    """Nested config overrides ``base`` updated by ``extra``, mappings merged key by key.
-
-    Example:
-        >>> merge_overrides({"slam": {"backend": "pose_graph"}, "episode": {"path_points": 8}},
-        ...                 {"episode": {"max_decision_steps": 32}})
-        {'slam': {'backend': 'pose_graph'}, 'episode': {'path_points': 8, 'max_decision_steps': 32}}
-    """
-    merged = dict(base)
-    for key, value in extra.items():
-        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
-            merged[key] = merge_overrides(merged[key], value)
-        else:
-            merged[key] = value
-    return merged
-
-
-_CONFIG_CLASSES: dict[str, type] = {
-    c.__name__: c
-    for c in (RobotConfig, LidarConfig, CameraConfig, DetectorConfig, MappingConfig,
-              NavigationConfig, EpisodeConfig, OdometryNoiseConfig, SlamConfig, WorldConfig)
-}
+    return build(cls, values, where)

@@ -1,9 +1,9 @@
 """``python -m rasls.evaluate``: run exploration methods on scenes and report the paper's metrics.
 
     python -m rasls.evaluate scenes=val methods=[frontier,dude,ariadne,rasls] episodes=8 \\
-        checkpoint=policies out=runs/evaluate
+        checkpoint=policies out=runs/evaluate [world.slam.backend=oracle]
 
-Keys:
+Keys (``--help`` lists them all, with their defaults):
 
 - ``scenes``: an embedded split (``train``, ``val``), a scene file, a ROS ``map_server`` map
   YAML, a folder of either, or a PNG/PGM floor plan (with ``resolution``, metres per pixel, and
@@ -13,13 +13,14 @@ Keys:
 - ``checkpoint``: the learned methods' policy files: one policy file or training run folder
   (one learned method), or a folder of ``<method>.pt`` files such as ``policies``.
 - ``episodes`` per scene; episode ``e`` of every scene is seeded ``seed + e`` for all methods.
-- ``max_steps``: the decision budget per episode, 32 by default as in the paper's comparison
-  (``0`` keeps the world's configured budget).
-- ``slam``: the SLAM back end, ``pose_graph`` (the default) or ``oracle``.
 - ``workers``: parallel worker processes (``0``: run in this process).
-- ``map_size=[w,h]``: the belief map's size in metres, for maps larger than the configured
-  16 x 16 m (empty: the configured size). The learned policies were trained on the configured
-  size; their candidate lattice spreads over whatever map size is set.
+- ``world.*``: the world (:class:`rasls.config.WorldConfig`, the same keys as training's
+  ``env.world.*``). Evaluation's defaults differ from the world's in two keys:
+  ``world.episode.max_decision_steps=32``, the decision budget of the paper's comparison, and
+  ``world.slam.backend=pose_graph`` (``oracle``: true poses).
+  ``world.mapping.map_size_m=[w,h]`` sets the belief map's size in metres, for maps larger than
+  16 x 16 m. The learned policies were trained on the configured size; their candidate lattice
+  spreads over whatever map size is set.
 
 Writes into ``out``: ``episodes.csv`` (one row per episode, appended as episodes finish, so a
 partial run leaves a valid file), ``summary.json`` (per method: success rate, exploration time and
@@ -33,100 +34,116 @@ scene is drawn in ``trajectories/``) and ``run.json`` (what was evaluated).
 
 from __future__ import annotations
 
+import importlib
 import sys
-from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import torch
+from rasls.config import EpisodeConfig, SlamConfig, WorldConfig, require, require_int
+from rasls.structured import EXIT_USAGE, command
 
-from rasls.cli import UsageError, parse_key_values
-from rasls.config import WorldConfig
-from rasls.env.gym import resolve_scenes
-from rasls.env.simulation import map_grid_for
-from rasls.evaluation.episodes import EpisodeRecord, run_episode
-from rasls.evaluation.methods import resolve_checkpoints
-from rasls.evaluation.runner import EpisodeFailed, evaluate
-from rasls.evaluation.summary import summarise, table_markdown
-from rasls.scene.loader import SceneError, check_scene
-from rasls.scene.occupancy_image import IMAGE_SUFFIXES
+if TYPE_CHECKING:
+    from rasls.evaluation.episodes import EpisodeRecord, run_episode
+    from rasls.evaluation.runner import evaluate
+    from rasls.evaluation.summary import summarise, table_markdown
 
-__all__ = ["DEFAULTS", "EpisodeRecord", "evaluate", "main", "run_episode", "summarise",
+__all__ = ["EpisodeRecord", "EvaluateArgs", "evaluate", "main", "run_episode", "summarise",
            "table_markdown"]
 
-SLAM_BACKENDS = ("pose_graph", "oracle")
+_LIBRARY = {"EpisodeRecord": "rasls.evaluation.episodes",
+            "run_episode": "rasls.evaluation.episodes", "evaluate": "rasls.evaluation.runner",
+            "summarise": "rasls.evaluation.summary",
+            "table_markdown": "rasls.evaluation.summary"}
+"""The evaluation library's entry points, importable from here; loaded on first use, so that
+the command line (``--help``, a refused key) answers without importing torch."""
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LIBRARY:
+        return getattr(importlib.import_module(_LIBRARY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 PAPER_DECISION_BUDGET = 32
 """Decision steps per episode in the paper's comparison (Table I)."""
 
-DEFAULTS = {"scenes": "val", "methods": ["frontier"], "episodes": 1, "seed": 0,
-            "checkpoint": "", "out": "runs/evaluate", "max_steps": PAPER_DECISION_BUDGET,
-            "slam": "pose_graph", "workers": 0, "resolution": 0.0, "start": [], "map_size": []}
-"""Command-line keys and their defaults (see the module docstring)."""
+
+def evaluation_world() -> WorldConfig:
+    """The world of an evaluation: the paper's decision budget and pose-graph SLAM."""
+    return WorldConfig(episode=EpisodeConfig(max_decision_steps=PAPER_DECISION_BUDGET),
+                       slam=SlamConfig(backend="pose_graph"))
 
 
-def _world_config(args: dict) -> WorldConfig:
-    config = WorldConfig()
-    if args["slam"] not in SLAM_BACKENDS:
-        raise UsageError(f"slam={args['slam']!r}: must be one of {', '.join(SLAM_BACKENDS)}")
-    config = replace(config, slam=replace(config.slam, backend=args["slam"]))
-    if args["max_steps"] > 0:
-        config = replace(config, episode=replace(config.episode,
-                                                 max_decision_steps=args["max_steps"]))
-    if args["map_size"]:
-        size = _numbers("map_size", args["map_size"], (2,), "[width,height] in metres")
-        if min(size) <= 0:
-            raise UsageError(f"map_size={args['map_size']}: must be positive")
-        config = replace(config, mapping=replace(config.mapping, map_size_m=tuple(size)))
-    return config
+@dataclass
+class EvaluateArgs:
+    """The keys of ``python -m rasls.evaluate`` (see the module docstring)."""
+
+    scenes: str = "val"
+    """An embedded split, test, a scene file, a map_server YAML, a folder, or a floor-plan image."""
+    methods: list[str] = field(default_factory=lambda: ["frontier"])
+    """Any of frontier, dude, random, rasls, no_semantics, ariadne."""
+    episodes: int = 1
+    """Episodes per scene; episode e of every scene is seeded seed + e for all methods."""
+    seed: int = 0
+    """Seed of the first episode of every scene."""
+    checkpoint: str = ""
+    """The learned methods' policy file, run folder, or folder of <method>.pt files."""
+    out: str = "runs/evaluate"
+    """Output folder."""
+    workers: int = 0
+    """Parallel worker processes (0: run in this process)."""
+    resolution: float = 0.0
+    """Metres per pixel of a floor-plan image given as scenes."""
+    start: list[float] = field(default_factory=list)
+    """The robot's start [x, y] or [x, y, yaw] (metres, radians) in a floor-plan image."""
+    world: WorldConfig = field(default_factory=evaluation_world)
+
+    def __post_init__(self) -> None:
+        require_int(self, 1, "episodes")
+        require_int(self, 0, "seed", "workers")
+        require(self.resolution >= 0, "EvaluateArgs", "resolution",
+                "must be positive (metres per pixel of a floor-plan image)", self.resolution)
+        require(len(self.start) in (0, 2, 3), "EvaluateArgs", "start",
+                "must be [x,y] or [x,y,yaw] (metres, radians)", self.start)
+
+    def image_start(self) -> tuple[float, float, float] | None:
+        if not self.start:
+            return None
+        x, y, *yaw = self.start
+        return x, y, (yaw[0] if yaw else 0.0)
 
 
-def _numbers(key: str, words: list[str], counts: tuple[int, ...], shape: str) -> list[float]:
+@command(EvaluateArgs, "rasls.evaluate", __doc__)
+def main(args: EvaluateArgs) -> int:
+    import torch
+
+    from rasls.env.simulation import map_grid_for
+    from rasls.evaluation.methods import resolve_checkpoints
+    from rasls.evaluation.runner import EpisodeFailed, evaluate
+    from rasls.evaluation.summary import table_markdown
+    from rasls.scene.loader import check_scene
+    from rasls.scene.occupancy_image import IMAGE_SUFFIXES
+    from rasls.scene.resolve import resolve_scenes
+
     try:
-        values = [float(w) for w in words]
-    except ValueError as err:
-        raise UsageError(f"{key}={words}: must be numbers {shape}") from err
-    if len(values) not in counts:
-        raise UsageError(f"{key}={words}: must be {shape}")
-    return values
-
-
-def _image_start(words: list[str]) -> tuple[float, float, float] | None:
-    if not words:
-        return None
-    x, y, *yaw = _numbers("start", words, (2, 3), "[x,y] or [x,y,yaw] (metres, radians)")
-    return x, y, (yaw[0] if yaw else 0.0)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        args = parse_key_values(argv, DEFAULTS)
-        for key, least in (("episodes", 1), ("seed", 0), ("max_steps", 0), ("workers", 0)):
-            if args[key] < least:
-                raise UsageError(f"{key}={args[key]}: must be at least {least}")
-        if args["resolution"] < 0:
-            raise UsageError(f"resolution={args['resolution']}: must be positive (metres per "
-                             "pixel of a floor-plan image)")
-        config = _world_config(args)
-        if (Path(args["scenes"]).suffix.lower() in IMAGE_SUFFIXES
-                and not args["resolution"]):
-            raise UsageError(f"scenes={args['scenes']} is a floor-plan image: give "
+        if Path(args.scenes).suffix.lower() in IMAGE_SUFFIXES and not args.resolution:
+            raise ValueError(f"scenes={args.scenes} is a floor-plan image: give "
                              "resolution=<metres per pixel> (or load it through a map_server "
                              "YAML file)")
-        methods = resolve_checkpoints(args["methods"], args["checkpoint"])
-        scenes = resolve_scenes(args["scenes"], image_resolution_m=args["resolution"] or None,
-                                image_start=_image_start(args["start"]))
+        methods = resolve_checkpoints(args.methods, args.checkpoint)
+        scenes = resolve_scenes(args.scenes, image_resolution_m=args.resolution or None,
+                                image_start=args.image_start())
         for scene in scenes:  # refuse a scene that cannot run before any episode is written
-            map_grid_for(scene, config)
-            check_scene(scene, str(scene.source or scene.name), robot=config.robot)
-    except (UsageError, SceneError, ValueError) as err:
+            map_grid_for(scene, args.world)
+            check_scene(scene, str(scene.source or scene.name), robot=args.world.robot)
+    except ValueError as err:  # SceneError, ConfigError and the methods' errors are ValueErrors
         print(f"rasls.evaluate: {err}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     torch.set_num_threads(1)
-    out = Path(args["out"])
+    out = Path(args.out)
     try:
-        summary = evaluate(scenes, methods, args["episodes"], args["seed"], out, config,
-                           workers=args["workers"])
+        summary = evaluate(scenes, methods, args.episodes, args.seed, out, args.world,
+                           workers=args.workers)
     except EpisodeFailed as err:
         print(f"rasls.evaluate: {err}", file=sys.stderr)
         return 1

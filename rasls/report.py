@@ -1,5 +1,5 @@
-"""``python -m rasls.report <sweep or run dir> [out=<dir>] [window=10]``: the paper's Fig. 7 and a
-table from training runs.
+"""``python -m rasls.report runs=<sweep or run dir> [out=<dir>] [window=10]``: the paper's Fig. 7
+and a table from training runs.
 
 Every folder below the given one that holds a ``history.json`` and a ``config.yaml`` of
 ``rasls.train`` is a run; runs are grouped by ``experiment_name``. Writes into ``out`` (default:
@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,10 +28,25 @@ import matplotlib.pyplot as plt
 import numpy as np
 import yaml
 
-from rasls.cli import UsageError, parse_key_values
+from rasls.config import require, require_int
+from rasls.structured import EXIT_USAGE, command
 from rasls.training.run_files import CONFIG_FILE, HISTORY_FILE
 
-DEFAULTS = {"out": "", "window": 10}
+
+@dataclass
+class ReportArgs:
+    """The keys of ``python -m rasls.report``."""
+
+    runs: str = "???"
+    """A run folder of rasls.train, or a folder holding several (a sweep)."""
+    out: str = ""
+    """Output folder (empty: the runs folder)."""
+    window: int = 10
+    """Episodes the training curves are smoothed over (and the final figures averaged over)."""
+
+    def __post_init__(self) -> None:
+        require_int(self, 1, "window")
+        require(Path(self.runs).is_dir(), "ReportArgs", "runs", "no such folder", self.runs)
 
 
 def find_runs(root: Path) -> list[dict[str, Any]]:
@@ -129,7 +145,7 @@ def plot_fig7(curves: dict[str, np.ndarray], out_png: Path, window: int) -> Path
 def report(root: Path, out: Path, window: int) -> dict[str, Any]:
     runs = find_runs(root)
     if not runs:
-        raise UsageError(f"{root}: no training runs (folders with history.json and "
+        raise ValueError(f"{root}: no training runs (folders with history.json and "
                          f"config.yaml) below it")
     out.mkdir(parents=True, exist_ok=True)
     table = summary_table(runs, window)
@@ -139,25 +155,16 @@ def report(root: Path, out: Path, window: int) -> dict[str, Any]:
     return table
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args_in = list(sys.argv[1:] if argv is None else argv)
-    positional = [a for a in args_in if "=" not in a]
+@command(ReportArgs, "rasls.report", __doc__)
+def main(args: ReportArgs) -> int:
+    root = Path(args.runs)
+    out = Path(args.out) if args.out else root
     try:
-        if len(positional) != 1:
-            raise UsageError("usage: python -m rasls.report <sweep or run dir> [out=<dir>] "
-                             "[window=10]")
-        args = parse_key_values([a for a in args_in if "=" in a], DEFAULTS)
-        if args["window"] < 1:
-            raise UsageError(f"window={args['window']}: must be at least 1")
-        root = Path(positional[0])
-        if not root.is_dir():
-            raise UsageError(f"{root}: no such folder")
-        out = Path(args["out"]) if args["out"] else root
-        table = report(root, out, args["window"])
-    except UsageError as err:
+        table = report(root, out, args.window)
+    except ValueError as err:
         print(f"rasls.report: {err}", file=sys.stderr)
-        return 2
-    print(table_markdown(table, args["window"]), end="")
+        return EXIT_USAGE
+    print(table_markdown(table, args.window), end="")
     print(f"wrote {out / 'fig7_explored_area.png'}, {out / 'report.md'}")
     return 0
 

@@ -7,8 +7,8 @@ Usage (``key=value`` arguments, as with Hydra overrides)::
     python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
     python -m rasls.scenes validate scene=<file>
 
-Arguments are parsed by :func:`rasls.cli.parse_key_values`, as for the other command lines; a key
-may be given once, and never with an empty value.
+Arguments are parsed by :func:`rasls.structured.parse_command_line`, as for the other command
+lines; ``python -m rasls.scenes <command> --help`` lists a command's keys.
 
 Exit codes: 0 on success, 1 when a scene is refused (the reason goes to stderr, without a traceback)
 or a file cannot be written, 2 on a usage error (unknown command or key, repeated, missing or
@@ -20,18 +20,14 @@ from __future__ import annotations
 import math
 import sys
 from collections import Counter
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
-from rasls.cli import UsageError, parse_key_values
-from rasls.config import MappingConfig
-from rasls.scene.generator import GENERATOR_PRESETS, generate_set
-from rasls.scene.loader import SceneError, load_scene, save_scene
+from rasls.config import MappingConfig, require, require_int
+from rasls.scene.loader import SceneError
 from rasls.scene.model import Scene
-from rasls.scene.procedural import LAYOUT_NAMES, generate_layout_set
-from rasls.scene.raster import rasterize_scene
+from rasls.structured import EXIT_USAGE, HELP_WORDS, UsageError, help_text, parse_command_line
 
 USAGE = """\
 usage:
@@ -43,89 +39,124 @@ usage:
   python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
       draw a scene from above into a PNG file
   python -m rasls.scenes validate scene=<file>
-      check a scene file; prints OK and a summary, or the rule it breaks (exit 1)"""
+      check a scene file; prints OK and a summary, or the rule it breaks (exit 1)
+  python -m rasls.scenes <command> --help
+      the command's keys"""
 
 EXIT_OK = 0
 EXIT_REFUSED = 1
-EXIT_USAGE = 2
-
-
-@dataclass(frozen=True)
-class _Command:
-    run: Callable[[Mapping[str, Any]], int]
-    defaults: Mapping[str, Any]
-    """Every key with its default (``None`` for a required one); values take the default's type."""
-    required: tuple[str, ...] = ()
-
-
-def _parse(argv: Sequence[str]) -> tuple[_Command, dict[str, Any]]:
-    """The command named by ``argv[0]`` and its ``key=value`` arguments, defaults filled in."""
-    name, *words = argv
-    if name not in _COMMANDS:
-        raise UsageError(f"unknown command {name!r}; commands: {', '.join(_COMMANDS)}")
-    command = _COMMANDS[name]
-    try:
-        values = parse_key_values(words, command.defaults, command.required, allow_empty=False)
-    except UsageError as err:
-        raise UsageError(f"{name}: {err}") from err
-    return command, values
-
-
-def _at_least(values: Mapping[str, Any], key: str, least: int) -> int:
-    if values[key] < least:
-        raise UsageError(f"{key}={values[key]} must be at least {least}")
-    return values[key]
-
-
+REQUIRED = "???"
+"""OmegaConf's marker of a value the command line must give."""
 MIN_RENDER_RESOLUTION_M = 0.005
 """Finest raster that ``render`` draws (a 100 m office is then 20 000 cells on a side)."""
 
 
-def _positive_finite(values: Mapping[str, Any], key: str) -> float:
-    if not 0 < values[key] < math.inf:
-        raise UsageError(f"{key}={values[key]} must be positive and finite")
-    return values[key]
+def require_given(args: Any, *names: str) -> None:
+    """Each field ``names`` of ``args`` is a non-empty string (a path)."""
+    for name in names:
+        require(getattr(args, name) != "", type(args).__name__, name, "must not be empty",
+                getattr(args, name))
 
 
-def _generate(values: Mapping[str, Any]) -> int:
-    count = _at_least(values, "n", 1)
-    seed = _at_least(values, "seed", 0)
-    style = values["style"]
-    if style in GENERATOR_PRESETS:
-        scenes = generate_set(style, count, seed)
-    elif style in LAYOUT_NAMES:
-        scenes = generate_layout_set(style, count, seed)
+@dataclass
+class GenerateArgs:
+    """Keys of ``generate``."""
+
+    out: str = REQUIRED
+    """Folder the scene files are written to."""
+    n: int = 16
+    """Number of offices (seeds seed .. seed + n - 1)."""
+    seed: int = 0
+    """Seed of the first office."""
+    style: str = "train"
+    """train or val (the embedded sets' styles), or a layout name (see styles)."""
+
+    def __post_init__(self) -> None:
+        from rasls.scene.generator import GENERATOR_PRESETS
+        from rasls.scene.procedural import LAYOUT_NAMES
+
+        require_given(self, "out")
+        require_int(self, 1, "n")
+        require_int(self, 0, "seed")
+        styles = (*GENERATOR_PRESETS, *LAYOUT_NAMES)
+        require(self.style in styles, "GenerateArgs", "style",
+                f"unknown style; known styles: {', '.join(styles)}", self.style)
+
+
+@dataclass
+class StylesArgs:
+    """``styles`` takes no keys."""
+
+
+@dataclass
+class RenderArgs:
+    """Keys of ``render``."""
+
+    scene: str = REQUIRED
+    """The scene file to draw."""
+    out: str = REQUIRED
+    """The PNG file to write."""
+    resolution_m: float = MappingConfig.resolution_m
+    """Metres per pixel."""
+
+    def __post_init__(self) -> None:
+        require_given(self, "scene", "out")
+        require(MIN_RENDER_RESOLUTION_M <= self.resolution_m < math.inf, "RenderArgs",
+                "resolution_m", f"must be finite and at least {MIN_RENDER_RESOLUTION_M} m (a "
+                "finer raster would not fit in memory for a large office)", self.resolution_m)
+
+
+@dataclass
+class ValidateArgs:
+    """Keys of ``validate``."""
+
+    scene: str = REQUIRED
+    """The scene file to check."""
+
+    def __post_init__(self) -> None:
+        require_given(self, "scene")
+
+
+def _generate(args: GenerateArgs) -> int:
+    from pathlib import Path
+
+    from rasls.scene.generator import GENERATOR_PRESETS, generate_set
+    from rasls.scene.loader import save_scene
+    from rasls.scene.procedural import generate_layout_set
+
+    if args.style in GENERATOR_PRESETS:
+        scenes = generate_set(args.style, args.n, args.seed)
     else:
-        raise UsageError(f"style={style!r}; known styles: "
-                         f"{', '.join((*GENERATOR_PRESETS, *LAYOUT_NAMES))}")
-    out = Path(values["out"])
+        scenes = generate_layout_set(args.style, args.n, args.seed)
+    out = Path(args.out)
     for scene in scenes:
         save_scene(scene, out / f"{scene.name}.yaml")
-    print(f"wrote {len(scenes)} {style} scenes (seeds {seed}..{seed + count - 1}) to {out}")
+    print(f"wrote {len(scenes)} {args.style} scenes (seeds {args.seed}..{args.seed + args.n - 1})"
+          f" to {out}")
     return EXIT_OK
 
 
-def _styles(values: Mapping[str, Any]) -> int:
+def _styles(args: StylesArgs) -> int:
+    from rasls.scene.procedural import LAYOUT_NAMES
+
     print("\n".join(LAYOUT_NAMES))
     return EXIT_OK
 
 
-def _render(values: Mapping[str, Any]) -> int:
+def _render(args: RenderArgs) -> int:
+    from rasls.scene.loader import load_scene
     from rasls.scene.render import render_scene  # matplotlib loads only when drawing
 
-    resolution = _positive_finite(values, "resolution_m")
-    if resolution < MIN_RENDER_RESOLUTION_M:
-        raise UsageError(f"resolution_m={resolution} is finer than {MIN_RENDER_RESOLUTION_M} m "
-                         "(a raster that fine would not fit in memory for a large office)")
-    path = render_scene(load_scene(values["scene"]), values["out"], resolution_m=resolution)
+    path = render_scene(load_scene(args.scene), args.out, resolution_m=args.resolution_m)
     print(f"wrote {path}")
     return EXIT_OK
 
 
-def _validate(values: Mapping[str, Any]) -> int:
-    path = values["scene"]
-    scene = load_scene(path)
-    print(f"OK {path}: {summary(scene)}")
+def _validate(args: ValidateArgs) -> int:
+    from rasls.scene.loader import load_scene
+
+    scene = load_scene(args.scene)
+    print(f"OK {args.scene}: {summary(scene)}")
     return EXIT_OK
 
 
@@ -135,6 +166,8 @@ def summary(scene: Scene) -> str:
     counts = Counter(obj.category for obj in scene.objects)
     objects = ", ".join(f"{name} {n}" for name, n in sorted(counts.items()))
     start = scene.robot_start
+    from rasls.scene.raster import rasterize_scene
+
     area = rasterize_scene(scene).reachable_free_area_m2
     return (f"{scene.name}, {width:g} x {height:g} m, {len(scene.walls)} walls, "
             f"{len(scene.objects)} objects ({objects or 'none'}), "
@@ -142,15 +175,13 @@ def summary(scene: Scene) -> str:
             f"reachable free area {area:.1f} m2")
 
 
-_COMMANDS: dict[str, _Command] = {
-    "generate": _Command(_generate, {"out": None, "n": 16, "seed": 0, "style": "train"},
-                         required=("out",)),
-    "styles": _Command(_styles, {}),
-    "render": _Command(_render, {"scene": None, "out": None,
-                                 "resolution_m": MappingConfig.resolution_m},
-                       required=("scene", "out")),
-    "validate": _Command(_validate, {"scene": None}, required=("scene",)),
+_COMMANDS: dict[str, tuple[type, Callable[[Any], int]]] = {
+    "generate": (GenerateArgs, _generate),
+    "styles": (StylesArgs, _styles),
+    "render": (RenderArgs, _render),
+    "validate": (ValidateArgs, _validate),
 }
+"""Each command's keys and what it runs."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -159,19 +190,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args:
         print(USAGE, file=sys.stderr)
         return EXIT_USAGE
-    if args[0] in ("-h", "--help", "help"):
+    if args[0] in (*HELP_WORDS, "help"):
         print(USAGE)
         return EXIT_OK
+    name, *words = args
     try:
-        command, values = _parse(args)
-        return command.run(values)
+        if name not in _COMMANDS:
+            raise UsageError(f"unknown command {name!r}; commands: {', '.join(_COMMANDS)}")
+        keys, run = _COMMANDS[name]
+        if any(word in HELP_WORDS for word in words):
+            print(help_text(keys, f"usage: python -m rasls.scenes {name} [key=value ...]"),
+                  end="")
+            return EXIT_OK
+        try:
+            values = parse_command_line(words, keys)
+        except UsageError as err:
+            raise UsageError(f"{name}: {err}") from None
+        return run(values)
     except UsageError as err:
         print(f"error: {err}\n{USAGE}", file=sys.stderr)
         return EXIT_USAGE
-    except SceneError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return EXIT_REFUSED
-    except OSError as err:
+    except (SceneError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return EXIT_REFUSED
 

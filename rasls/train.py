@@ -16,6 +16,10 @@ values change nothing; those of :data:`SAFE_ON_RESUME` (extending ``collector.to
 logging, evaluation and checkpoint cadence, ``device``, ``threads``) are applied, written into
 ``config.yaml`` and recorded in ``resumes.yaml`` (one entry per resume); any other is refused
 with a message naming it (exit code 2).
+
+Every key is typed by :class:`rasls.training.config.TrainSettings` (Hydra's structured config):
+``--help`` lists them with their defaults; a refused key or value, at composition or in a range
+check, exits with code 2 before any run folder exists.
 """
 
 from __future__ import annotations
@@ -38,9 +42,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from rasls.config import ConfigError
 from rasls.training.checkpoint import CheckpointError, Counters
-from rasls.training.config import TrainSettings
-from rasls.training.curves import plot_learning_curve, summarise_run
-from rasls.training.loop import train
+from rasls.training.config import TrainSettings, register_schema, settings_from
 from rasls.training.run_files import CONFIG_FILE, RESUMES_FILE
 
 RUN_STAMP = "%Y%m%d-%H%M%S"
@@ -145,7 +147,10 @@ def run(config: dict[str, Any], run_dir: Path, overrides: Sequence[str] = ()
         on_resume = functools.partial(_record_resume, run_dir,
                                       {k: v for k, v in config.items() if k != "resume"},
                                       applied)
-    settings = TrainSettings.from_dict(config)
+    from rasls.training.curves import plot_learning_curve, summarise_run
+    from rasls.training.loop import train
+
+    settings = settings_from(config)
     run_dir.mkdir(parents=True, exist_ok=True)
     if settings.resume is None:
         _write_yaml(run_dir / CONFIG_FILE, {**config, "resume": None})
@@ -168,16 +173,48 @@ def new_run_dir(config: dict[str, Any]) -> Path:
     return Path(str(config.get("out_root"))) / name / time.strftime(RUN_STAMP)
 
 
+USAGE = """usage: python -m rasls.train [-m] [key=value ...] [experiment=<name>] [resume=<run dir>]
+
+Trains the RASLS policy (Hydra: configs/ of the package; -m sweeps comma-separated values).
+Experiments: default, rasls, no_semantics, ariadne, paper (configs/experiment/)."""
+EXIT_USAGE = 2
+"""Exit code of a refused command line or configuration."""
+_task_started = False
+"""Whether Hydra got as far as the task (a failure before it is a refused configuration)."""
+
+
 @hydra.main(version_base="1.3", config_path="pkg://rasls.configs", config_name="config")
-def main(cfg: DictConfig) -> None:
+def _hydra_main(cfg: DictConfig) -> None:
+    global _task_started
+    _task_started = True
     config = OmegaConf.to_container(cfg, resolve=True)
     assert isinstance(config, dict)
     try:
         summary = run(config, new_run_dir(config), list(HydraConfig.get().overrides.task))
     except (ConfigError, CheckpointError) as err:
         print(f"rasls.train: {err}", file=sys.stderr)
-        raise SystemExit(2) from err
+        raise SystemExit(EXIT_USAGE) from err
     print(json.dumps(summary, indent=2))
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``python -m rasls.train``: ``--help`` lists every key; Hydra runs the rest (its own
+    options: ``--hydra-help``). A configuration Hydra refuses while composing exits with 2."""
+    from rasls.structured import help_text, quiet_libraries
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if any(a in ("-h", "--help") for a in args):
+        print(help_text(TrainSettings, USAGE), end="")
+        return
+    quiet_libraries()
+    register_schema()
+    sys.argv = [sys.argv[0], *args]
+    try:
+        _hydra_main()
+    except SystemExit as exit_:
+        if exit_.code not in (0, None) and not _task_started:
+            raise SystemExit(EXIT_USAGE) from None
+        raise
 
 
 if __name__ == "__main__":

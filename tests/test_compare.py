@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
 import pytest
 import torch
 
+from rasls.config import EpisodeConfig, SlamConfig, WorldConfig
 from rasls.models import load_policy, make_actor, model_config, random_observation, save_policy
 from rasls.training import compare
 
@@ -37,7 +39,9 @@ def test_a_saved_policy_records_its_world_and_compare_builds_that_world(tmp_path
 
     monkeypatch.setattr(compare.rasls, "make_env", spy)
     compare.compare({"p": path}, compare.resolve_scenes("val")[:1], 1, 1, 0, include_random=True)
-    assert built == [{"slam": {"backend": "pose_graph"}, "episode": {"max_decision_steps": 1}}] * 2
+    expected = WorldConfig(slam=SlamConfig(backend="pose_graph"),
+                           episode=EpisodeConfig(max_decision_steps=1))
+    assert built == [dataclasses.asdict(expected)] * 2  # the saved world, the compare's budget
 
 
 def test_a_policy_file_without_a_world_loads_with_the_defaults(tmp_path):

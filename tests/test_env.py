@@ -167,13 +167,13 @@ def test_action_of_the_wrong_shape_is_refused_by_name(room_env):
 
 
 def test_config_values_out_of_range_are_refused_by_name():
-    with pytest.raises(ConfigError, match=r"LidarConfig.max_range_m = -1"):
+    with pytest.raises(ConfigError, match=r"^lidar\.max_range_m = -1\.0: must be a finite "):
         from_mapping(WorldConfig, {"lidar": {"max_range_m": -1}})
-    with pytest.raises(ConfigError, match=r"unknown key\(s\) \['beams'\]"):
+    with pytest.raises(ConfigError, match=r"^lidar\.beams: unknown key; known keys here: "):
         from_mapping(WorldConfig, {"lidar": {"beams": 10}})
-    with pytest.raises(ConfigError, match="success_coverage"):
+    with pytest.raises(ConfigError, match=r"^EpisodeConfig\.success_coverage = 1\.5"):
         EpisodeConfig(success_coverage=1.5)
-    with pytest.raises(ConfigError, match=r"WorldConfig.lidar = 5: must be a mapping"):
+    with pytest.raises(ConfigError, match=r"^lidar = 5: must be a mapping of LidarConfig"):
         from_mapping(WorldConfig, {"lidar": 5})
     with pytest.raises(ConfigError, match=r"timeout_s = inf: must be a finite positive"):
         from_mapping(WorldConfig, {"navigation": {"timeout_s": float("inf")}})

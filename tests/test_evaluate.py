@@ -81,8 +81,9 @@ def test_command_line_writes_every_output(tmp_path):
 def test_pose_graph_evaluation_reports_trajectory_error_and_map_accuracy(tmp_path):
     scene = str(min(load_embedded("val"), key=lambda s: s.size_m[0] * s.size_m[1]).source)
     out = tmp_path / "eval"
-    assert main([f"scenes={scene}", "methods=[frontier]", "episodes=1", "max_steps=3",
-                 "slam=pose_graph", f"out={out}"]) == 0
+    assert main([f"scenes={scene}", "methods=[frontier]", "episodes=1",
+                 "world.episode.max_decision_steps=3",
+                 "world.slam.backend=pose_graph", f"out={out}"]) == 0
     row = next(csv.DictReader((out / "episodes.csv").open()))
     # Noisy odometry corrected by scan matching: a small error, but not the oracle's zero.
     assert 0.0 < float(row["ate_rmse_m"]) < 0.2
@@ -92,8 +93,9 @@ def test_pose_graph_evaluation_reports_trajectory_error_and_map_accuracy(tmp_pat
 
 
 @pytest.mark.parametrize("argv", [
-    ["methods=[nope]"], ["methods=[]"], ["episodes=0"], ["seed=-1"], ["max_steps=-3"],
-    ["scenes=/nonexistent/folder"], ["colour=blue"], ["episodes"], ["slam=gmapping"],
+    ["methods=[nope]"], ["methods=[]"], ["episodes=0"], ["seed=-1"],
+    ["world.episode.max_decision_steps=0"],
+    ["scenes=/nonexistent/folder"], ["colour=blue"], ["episodes"], ["world.slam.backend=gmapping"],
 ])
 def test_command_line_refuses_bad_input(argv, tmp_path, capsys):
     assert main([*argv, f"out={tmp_path / 'x'}"]) == 2
@@ -101,7 +103,8 @@ def test_command_line_refuses_bad_input(argv, tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
-@pytest.mark.parametrize("argv", [["repeats=0"], ["steps=0"], ["camera=160by120"], ["x=1"]])
+@pytest.mark.parametrize("argv", [["repeats=0"], ["steps=0"], ["world.camera.width_px=7"],
+                                  ["x=1"]])
 def test_bench_refuses_bad_input(argv, capsys):
     assert bench_main(argv) == 2
     assert "rasls.bench:" in capsys.readouterr().err
@@ -134,7 +137,8 @@ def test_learned_methods_run_from_a_folder_of_policy_files(tmp_path):
     _tiny_policy(policies, "ariadne", semantics=False)
     out = tmp_path / "eval"
     assert main([f"scenes={_smallest_val_scene().source}", "methods=[ariadne,rasls]",
-                 f"checkpoint={policies}", "max_steps=2", "slam=oracle", f"out={out}"]) == 0
+                 f"checkpoint={policies}", "world.episode.max_decision_steps=2",
+                 "world.slam.backend=oracle", f"out={out}"]) == 0
     rows = list(csv.DictReader((out / "episodes.csv").open()))
     assert [r["method"] for r in rows] == ["ariadne", "rasls"]
     assert all(1 <= int(r["decision_steps"]) <= 2 and float(r["planning_ms_per_decision"]) > 0
@@ -166,7 +170,7 @@ def test_worker_processes_give_the_in_process_results(tmp_path):
     for workers in (0, 2):
         out = tmp_path / f"w{workers}"
         assert main([f"scenes={scene}", "methods=[frontier,random]", "episodes=1",
-                     "max_steps=2", f"workers={workers}", f"out={out}"]) == 0
+                     "world.episode.max_decision_steps=2", f"workers={workers}", f"out={out}"]) == 0
         rows[workers] = sorted(
             ({k: v for k, v in r.items() if k != "planning_ms_per_decision"}
              for r in csv.DictReader((out / "episodes.csv").open())),
@@ -214,7 +218,7 @@ def _two_room_map(folder):
 def test_a_users_occupancy_map_is_evaluated(tmp_path):
     out = tmp_path / "eval"
     assert main([f"scenes={_two_room_map(tmp_path / 'map')}", "methods=[frontier,random]",
-                 "max_steps=2", f"out={out}"]) == 0
+                 "world.episode.max_decision_steps=2", f"out={out}"]) == 0
     rows = list(csv.DictReader((out / "episodes.csv").open()))
     assert {r["scene"] for r in rows} == {"rooms"} and len(rows) == 2
     assert all(float(r["final_coverage"]) > 0.1 for r in rows)
@@ -235,9 +239,11 @@ def test_a_broken_map_yaml_is_refused_before_any_episode(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["scenes={png}"], "is a floor-plan image: give resolution="),
-    (["scenes={png}", "resolution=0.05", "start=[1,x]"], "start=['1', 'x']: must be numbers"),
-    (["map_size=[20]"], "map_size=['20']: must be [width,height]"),
-    (["map_size=[20,-1]"], "must be positive"),
+    (["scenes={png}", "resolution=0.05", "start=[1,x]"],
+     "start = [1, 'x']: must be a list of numbers"),
+    (["start=[1,2,3,4]"], "start = [1.0, 2.0, 3.0, 4.0]: must be [x,y] or [x,y,yaw]"),
+    (["world.mapping.map_size_m=[20]"], "world.mapping.map_size_m"),
+    (["world.mapping.map_size_m=[20,-1]"], "must be two positive lengths"),
     (["scenes={empty}"], "holds no .yaml scene files"),
 ])
 def test_bad_map_arguments_are_refused(argv, message, tmp_path, capsys):
@@ -286,7 +292,7 @@ def test_a_floor_plan_png_is_evaluated_from_its_resolution_and_start(tmp_path):
     cv2.imwrite(str(tmp_path / "plan.png"), plan)
     out = tmp_path / "eval"
     assert main([f"scenes={tmp_path / 'plan.png'}", "resolution=0.05", "start=[1.0,1.5]",
-                 "methods=[frontier]", "max_steps=1", f"out={out}"]) == 0
+                 "methods=[frontier]", "world.episode.max_decision_steps=1", f"out={out}"]) == 0
     row = next(csv.DictReader((out / "episodes.csv").open()))
     assert row["scene"] == "plan" and float(row["final_coverage"]) > 0.5
     run = json.loads((out / "run.json").read_text())
@@ -310,8 +316,9 @@ def test_a_reused_environment_gives_the_episode_of_a_fresh_one(tmp_path):
         cache.close()
     rows = {}
     for name, argv in (("reused", ["episodes=2", "seed=0"]), ("fresh", ["episodes=1", "seed=1"])):
-        assert main([f"scenes={scene.source}", "methods=[frontier]", "max_steps=3",
-                     f"out={tmp_path / name}", *argv]) == 0
+        assert main([f"scenes={scene.source}", "methods=[frontier]",
+                     "world.episode.max_decision_steps=3", f"out={tmp_path / name}",
+                     *argv]) == 0
         last = list(csv.DictReader((tmp_path / name / "episodes.csv").open()))[-1]
         rows[name] = {k: v for k, v in last.items()
                       if k not in ("episode", "planning_ms_per_decision")}

@@ -538,8 +538,21 @@ def test_network_keys_are_the_observation_keys_without_the_action_mask(nets) -> 
     assert set(actor.in_keys) == set(OBSERVATION_KEYS)
 
 
-def test_policy_forward_ms_is_positive() -> None:
-    assert policy_forward_ms("cpu", num_nodes=60, k=K, num_features=F, repeats=2) > 0
+def test_policy_forward_ms_is_the_mean_forward_in_milliseconds_and_restores_threads() -> None:
+    """Each timed forward lies inside the call's wall time; the thread count comes back."""
+    import time
+
+    before = torch.get_num_threads()
+    repeats, warmup = 3, 1
+    start = time.perf_counter()
+    ms = policy_forward_ms("cpu", num_nodes=60, k=K, num_features=F, repeats=repeats,
+                           warmup=warmup, num_threads=1)
+    wall_ms = 1e3 * (time.perf_counter() - start)
+    assert torch.get_num_threads() == before
+    # Milliseconds, not seconds: the timed forwards fit in the call, with its warm-up and set-up.
+    assert 0 < ms * repeats < wall_ms
+    with pytest.raises(ValueError, match="repeats must be >= 1"):
+        policy_forward_ms("cpu", repeats=0)
 
 
 # ------------------------------------------------------------ dense and gather forms

@@ -400,18 +400,20 @@ def test_defaults_keep_the_oracle():
 
 
 @pytest.mark.parametrize(("values", "message"), [
-    ({"slam": {"backend": "ekf"}}, r"SlamConfig\.backend = 'ekf': must be one of"),
-    ({"slam": {"keyframe_distance_m": 0}}, r"SlamConfig\.keyframe_distance_m = 0: must be"),
-    ({"slam": {"loop_min_quality": 1.5}}, r"SlamConfig\.loop_min_quality = 1\.5: must lie"),
-    ({"slam": {"loop_min_keyframe_gap": 2.5}}, r"SlamConfig\.loop_min_keyframe_gap = 2\.5"),
-    ({"slam": {"match_window_yaw_rad": 4.0}}, r"SlamConfig\.match_window_yaw_rad = 4\.0: must"),
-    ({"slam": {"loop_robust_kernel": "tukey"}}, r"SlamConfig\.loop_robust_kernel = 'tukey'"),
-    ({"slam": {"loop_closure": "yes"}}, r"SlamConfig\.loop_closure = 'yes': must be true"),
-    ({"slam": {"keyframes": 3}}, r"WorldConfig\.slam: unknown key\(s\) \['keyframes'\]"),
+    ({"slam": {"backend": "ekf"}}, r"^slam\.backend = 'ekf': must be one of"),
+    ({"slam": {"keyframe_distance_m": 0}}, r"^slam\.keyframe_distance_m = 0\.0: must be"),
+    ({"slam": {"loop_min_quality": 1.5}}, r"^slam\.loop_min_quality = 1\.5: must lie"),
+    ({"slam": {"loop_min_keyframe_gap": 2.5}}, r"^slam\.loop_min_keyframe_gap = 2\.5: must be "
+                                               r"an integer"),
+    ({"slam": {"match_window_yaw_rad": 4.0}}, r"^slam\.match_window_yaw_rad = 4\.0: must"),
+    ({"slam": {"loop_robust_kernel": "tukey"}}, r"^slam\.loop_robust_kernel = 'tukey'"),
+    ({"slam": {"loop_closure": "sometimes"}}, r"^slam\.loop_closure = 'sometimes': must be "
+                                              r"true or false"),
+    ({"slam": {"keyframes": 3}}, r"^slam\.keyframes: unknown key; known keys here: backend"),
     ({"odometry": {"rot_var_per_rad": -1e-3}},
-     r"OdometryNoiseConfig\.rot_var_per_rad = -0\.001: must be a finite non-negative"),
-    ({"odometry": {"trans_var_per_m": float("nan")}}, r"OdometryNoiseConfig\.trans_var_per_m"),
-    ({"odometry": 0.1}, r"WorldConfig\.odometry = 0\.1: must be a mapping"),
+     r"^odometry\.rot_var_per_rad = -0\.001: must be a finite non-negative"),
+    ({"odometry": {"trans_var_per_m": float("nan")}}, r"^odometry\.trans_var_per_m = nan"),
+    ({"odometry": 0.1}, r"^odometry = 0\.1: must be a mapping of OdometryNoiseConfig"),
 ])
 def test_config_errors_name_the_field(values, message):
     with pytest.raises(ConfigError, match=message):

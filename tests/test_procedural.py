@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 import yaml
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import rasls
@@ -33,9 +33,15 @@ from rasls.scene.procedural import (
     layout_office,
     office_seed,
 )
-from rasls.scene.raster import rasterize_scene, robot_reachable, swept_area
+from rasls.scene.raster import (
+    footprint_occupancy,
+    rasterize_scene,
+    robot_reachable,
+    swept_area,
+)
 from rasls.scene.source import SceneList, SceneSource
-from rasls.training.config import EnvSection, TrainSettings
+from rasls.structured import build
+from rasls.training.config import EnvSection, settings_from
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 SIZES = {"smallest": (MIN_OFFICE_SIDE_M, MIN_OFFICE_SIDE_M),
@@ -53,14 +59,17 @@ def held_out_offices() -> tuple[Scene, ...]:
 
 
 def assert_connected(scene: Scene, layout: str) -> None:
-    """The robot sweeps the free floor the lidar reaches from the start; nothing inside the
-    building is closed off (only the notch outside an L- or U-shaped floor)."""
+    """The robot sweeps the open floor the lidar reaches from the start (the floor outside the
+    furniture's footprints: the lidar sees under a table, the robot does not drive there, as
+    the generator's own check says); nothing inside the building is closed off (only the notch
+    outside an L- or U-shaped floor)."""
     raster = rasterize_scene(scene)
     centres = robot_reachable(raster)
     assert centres[raster.start_cell]
     cfg = LAYOUTS[layout].generator
-    swept = swept_area(centres, raster.grid, raster.robot_radius_m) & raster.reachable_free
-    assert np.count_nonzero(swept) >= cfg.min_swept_fraction * raster.reachable_free_count
+    open_floor = raster.reachable_free & ~footprint_occupancy(scene, raster.grid)
+    swept = swept_area(centres, raster.grid, raster.robot_radius_m) & open_floor
+    assert np.count_nonzero(swept) >= cfg.min_swept_fraction * np.count_nonzero(open_floor)
     closed_off = raster.free & ~raster.reachable_free
     count, _labels, stats, _ = cv2.connectedComponentsWithStats(closed_off.astype(np.uint8), 8)
     h, w = closed_off.shape
@@ -76,6 +85,7 @@ def assert_connected(scene: Scene, layout: str) -> None:
 @pytest.mark.parametrize("layout", LAYOUT_NAMES)
 @settings(max_examples=2, deadline=None)
 @given(index=st.integers(min_value=0, max_value=2**20))
+@example(index=38906)  # a 6 m L floor whose breakfast table and chairs cover 12% of the floor
 def test_every_layout_gives_valid_connected_offices(layout: str, size: str, index: int) -> None:
     sides = SIZES[size]
     scene = layout_office(office_seed("procedural", index, 0), layout, sides, (0.0, 1.0), "x")
@@ -216,32 +226,33 @@ def test_resolve_scenes_gives_the_test_offices() -> None:
 @pytest.mark.parametrize(("key", "value", "words"), [
     ("layouts", ["grid", "maze"], "known: grid, l_corridor"),
     ("layouts", [], "layout names"),
-    ("layouts", "grid", "layout names"),
+    ("layouts", "grid", "must be a list of strings (Layout names"),
     ("size_m", [4.0, 10.0], "[6, 16]"),
     ("size_m", [6.0, 20.0], "[6, 16]"),
     ("size_m", [12.0, 8.0], "low end"),
     ("density", [-0.1, 0.5], "[0, 1]"),
     ("density", [0.5, 1.5], "[0, 1]"),
-    ("density", "dense", "range"),
+    ("density", "dense", "must be a list of 2 numbers"),
 ])
 def test_bad_procedural_config_is_refused_naming_the_key(key: str, value: object,
                                                          words: str) -> None:
     with pytest.raises(ConfigError, match=rf"env\.procedural\.{key}") as err:
-        TrainSettings.from_dict({"env": {"procedural": {key: value}}})
+        settings_from({"env": {"procedural": {key: value}}})
     assert words in str(err.value)
     with pytest.raises(ConfigError, match=rf"ProceduralConfig\.{key}"):
-        ProceduralConfig(**{key: tuple(value) if isinstance(value, list) else value})
+        ProceduralConfig(**{key: value})
 
 
 def test_unknown_procedural_key_and_a_small_map_are_refused() -> None:
-    with pytest.raises(ConfigError, match=r"env\.procedural: unknown key\(s\) \['colour'\]"):
-        TrainSettings.from_dict({"env": {"procedural": {"colour": 1}}})
-    with pytest.raises(ConfigError, match=r"env\.procedural\.size_m.*map_size_m"):
-        EnvSection(world={"mapping": {"map_size_m": [12.0, 12.0]}})
+    with pytest.raises(ConfigError, match=r"env\.procedural\.colour: unknown key; known keys "
+                       r"here: density, layouts, size_m"):
+        settings_from({"env": {"procedural": {"colour": 1}}})
+    with pytest.raises(ConfigError, match=r"^env\.procedural\.size_m = .*map_size_m"):
+        settings_from({"env": {"world": {"mapping": {"map_size_m": [12.0, 12.0]}}}})
 
 
 def test_procedural_is_the_default_training_source() -> None:
     env_yaml = yaml.safe_load((CONFIG_DIR / "env" / "office.yaml").read_text())
     assert env_yaml["train_scenes"] == "procedural" == EnvSection().train_scenes
-    section = EnvSection(**env_yaml)
-    assert section.procedural_config() == ProceduralConfig()
+    section = build(EnvSection, env_yaml)
+    assert section.procedural == ProceduralConfig()

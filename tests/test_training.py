@@ -23,7 +23,7 @@ import rasls
 from rasls.config import ConfigError
 from rasls.models import make_actor, model_config
 from rasls.training.checkpoint import CheckpointError, latest_checkpoint, load_checkpoint
-from rasls.training.config import TrainSettings
+from rasls.training.config import register_schema, settings_from
 from rasls.training.replay import (
     bytes_per_transition,
     load_replay,
@@ -43,6 +43,7 @@ TINY = ["env.world.episode.max_decision_steps=4", "collector.workers=2",
 
 
 def composed(overrides: list[str]) -> dict:
+    register_schema()
     with initialize_config_module("rasls.configs", version_base="1.3"):
         cfg = compose("config", overrides=overrides)
     config = OmegaConf.to_container(cfg, resolve=True)
@@ -53,9 +54,9 @@ def composed(overrides: list[str]) -> dict:
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_every_experiment_composes_and_validates(experiment):
     config = composed([f"experiment={experiment}"])
-    settings = TrainSettings.from_dict(config)
+    settings = settings_from(config)
     assert settings.experiment_name == experiment
-    chain = settings.env.chain_config()
+    chain = settings.env.chain
     if experiment in ("no_semantics", "ariadne"):
         assert not chain.semantics
     if experiment == "ariadne":
@@ -69,16 +70,42 @@ def test_every_experiment_composes_and_validates(experiment):
 
 
 @pytest.mark.parametrize(("override", "needle"), [
-    ("optim.batch_size=0", "OptimSection.batch_size"),
-    ("+optim.bogus=1", "unknown key(s) ['bogus']"),
-    ("+env.chain.bogus=1", "env.chain: unknown key(s) ['bogus']"),
+    ("optim.batch_size=0", "optim.batch_size = 0: must be an integer >= 1"),
     ("collector.frames_per_batch=7", "multiple of collector.workers"),
-    ("model.preset=huge", "model.preset"),
+    ("model.preset=huge", "model.preset = 'huge'"),
+    ("env.world.lidar.num_beams=2", "env.world.lidar.num_beams = 2: must be an integer >= 4"),
+    ("env.chain.lattice_rows=1", "env.chain.lattice_rows = 1: must be an integer >= 2"),
+    ("+optim.bogus=1", "optim.bogus: unknown key; known keys here: actor_lr"),
 ])
 def test_bad_config_values_are_named(override, needle):
+    """A range check names the key as the command line spells it."""
     with pytest.raises(ConfigError) as err:
-        TrainSettings.from_dict(composed([override]))
+        settings_from(composed([override]))
     assert needle in str(err.value)
+
+
+@pytest.mark.parametrize(("override", "needle"), [
+    ("optim.bogus=1", "optim.bogus"),
+    ("env.chain.bogus=1", "env.chain.bogus"),
+    ("optim.batch_size=abc", "optim.batch_size"),
+    ("env.world.slam.loop_closure=maybe", "env.world.slam.loop_closure"),
+])
+def test_unknown_keys_and_wrong_types_are_refused_while_composing(override, needle):
+    """The structured schema refuses them before any of the project's code runs."""
+    from hydra.errors import ConfigCompositionException
+
+    with pytest.raises(ConfigCompositionException) as err:
+        composed([override])
+    assert needle in str(err.value) + str(err.value.__cause__)
+
+
+def test_a_saved_partial_config_takes_the_defaults_of_the_keys_it_lacks():
+    """Run folders written before the schema hold only the overridden world keys."""
+    settings = settings_from({"env": {"world": {"slam": {"backend": "pose_graph"}}},
+                              "optim": {"batch_size": 32}})
+    assert settings.env.world.slam.backend == "pose_graph"
+    assert settings.env.world.lidar == rasls.config.LidarConfig()
+    assert settings.optim.batch_size == 32 and settings.optim.updates_per_batch == 8
 
 
 # ---------------------------------------------------------------------------- replay
@@ -114,17 +141,24 @@ def test_replay_restores_the_graph_exactly_and_stays_small(rollout, tmp_path):
 
 def test_collector_with_two_workers_yields_only_valid_masked_actions():
     from torchrl.collectors import MultiSyncCollector
+    from torchrl.weight_update import SharedMemWeightSyncScheme
 
-    torch.multiprocessing.set_start_method("fork", force=True)
+    from rasls.training.start_method import using_start_method
+
     env_fn = functools.partial(rasls.make_env, "val", episode={"max_decision_steps": 4})
     actor = make_actor(model_config("cpu"), 5, 20)
-    collector = MultiSyncCollector([env_fn, env_fn], policy=actor, frames_per_batch=8,
-                                   total_frames=16, init_random_frames=8, cat_results="stack")
+    weight_sync = SharedMemWeightSyncScheme(atomic=True)  # what training uses
+    with using_start_method("fork"):
+        collector = MultiSyncCollector([env_fn, env_fn], policy=actor, frames_per_batch=8,
+                                       total_frames=16, init_random_frames=8,
+                                       cat_results="stack",
+                                       weight_sync_schemes={"policy": weight_sync})
     collector.set_seed(0)
     try:
         batches = list(collector)
     finally:
         collector.shutdown()
+        weight_sync.shutdown()
     assert len(batches) == 2
     for batch in batches:
         assert batch.shape == (2, 4)
@@ -137,6 +171,7 @@ def _train_command(out_root: Path, extra: list[str]) -> list[str]:
     return [sys.executable, "-m", "rasls.train", *TINY, f"out_root={out_root}", *extra]
 
 
+@pytest.mark.slow
 def test_tiny_training_is_killed_resumes_and_continues_with_equal_counters(tmp_path):
     """The run is killed (SIGKILL) after its first checkpoint; ``resume=`` continues from that
     checkpoint's counters to the configured frame count, and the report builds from it and a
@@ -189,7 +224,7 @@ def test_tiny_training_is_killed_resumes_and_continues_with_equal_counters(tmp_p
     second = subprocess.run(_train_command(tmp_path, ["seed=1"]), env=env, capture_output=True,
                             text=True, timeout=300)
     assert second.returncode == 0, second.stderr[-3000:]
-    report = subprocess.run([sys.executable, "-m", "rasls.report", str(tmp_path)],
+    report = subprocess.run([sys.executable, "-m", "rasls.report", f"runs={tmp_path}"],
                             capture_output=True, text=True, timeout=120)
     assert report.returncode == 0, report.stderr
     table = json.loads((tmp_path / "report.json").read_text())
@@ -330,7 +365,7 @@ def test_each_network_is_clipped_by_its_own_norm():
     """A huge critic gradient does not shrink the actor's; 0 or null disables a clip."""
     from rasls.training.loop import clip_gradients, make_optimisers
 
-    settings = TrainSettings.from_dict(composed(
+    settings = settings_from(composed(
         ["optim.grad_clip_norm.actor=10", "optim.grad_clip_norm.value=1",
          "optim.grad_clip_norm.alpha=0"]))
     loss = _sac_loss()
@@ -350,14 +385,14 @@ def test_each_network_is_clipped_by_its_own_norm():
 
 
 def test_gradient_clip_settings():
-    one = TrainSettings.from_dict(composed(["optim.grad_clip_norm=5"])).optim
+    one = settings_from(composed(["optim.grad_clip_norm=5"])).optim
     assert one.clip_norms() == {"actor": 5.0, "value": 5.0, "alpha": 5.0}
-    off = TrainSettings.from_dict(composed(["optim.grad_clip_norm=null"])).optim
+    off = settings_from(composed(["optim.grad_clip_norm=null"])).optim
     assert off.clip_norms() == {"actor": None, "value": None, "alpha": None}
     for bad, needle in (("optim.grad_clip_norm.actor=-1", "grad_clip_norm"),
                         ("+optim.grad_clip_norm.trunk=1", "trunk")):
         with pytest.raises(ConfigError, match=needle):
-            TrainSettings.from_dict(composed([bad]))
+            settings_from(composed([bad]))
 
 
 # ---------------------------------------------------------------------------- devices
@@ -374,7 +409,7 @@ def test_device_resolution(monkeypatch, name, available, expected):
 @pytest.mark.parametrize("device", ["gpu", "cuda:x", "cuda:-1", "auto:0"])
 def test_bad_devices_are_refused(device):
     with pytest.raises(ConfigError, match="device"):
-        TrainSettings.from_dict(composed([f"device={device}"]))
+        settings_from(composed([f"device={device}"]))
 
 
 def test_the_cpu_policy_gets_the_learners_actor_weights():

@@ -28,7 +28,7 @@ from rasls.transforms.reward_term import ClearReward
 from rasls.transforms.semantic import NORMALIZATIONS
 
 
-@dataclass(frozen=True)
+@dataclass
 class ChainConfig:
     """The graph, the semantic code and the reward terms (paper defaults)."""
 

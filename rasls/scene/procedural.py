@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from rasls.config import ConfigError, MappingConfig, is_finite_number
+from rasls.config import MappingConfig, is_finite_number, require
 from rasls.scene.generator import OfficeGeneratorConfig, generate_office
 from rasls.scene.layouts import Range, uniform_step
 from rasls.scene.model import Point2, Scene
@@ -111,45 +111,40 @@ DENSITY_STEP = 0.01
 # Configuration
 
 
-@dataclass(frozen=True)
+@dataclass
 class ProceduralConfig:
     """What the procedural source draws: layouts (names of :data:`LAYOUTS`, uniformly), outer
     sides (metres, each side uniformly in ``size_m``) and furniture density (uniformly in
     ``density``, within [0, 1])."""
 
     layouts: tuple[str, ...] = LAYOUT_NAMES
+    """Layout names (``python -m rasls.scenes styles``), drawn uniformly."""
     size_m: Range = (MIN_OFFICE_SIDE_M, MAX_OFFICE_SIDE_M)
+    """Range of the outer sides, metres (6 up to the belief map's side)."""
     density: Range = (0.2, 0.9)
+    """Range of the furniture density, in [0, 1]."""
 
     def __post_init__(self) -> None:
+        self.layouts, self.size_m, self.density = (
+            tuple(v) if isinstance(v, list) else v
+            for v in (self.layouts, self.size_m, self.density))
         check_procedural(self.layouts, self.size_m, self.density, "ProceduralConfig")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | None,
                      where: str = "procedural") -> ProceduralConfig:
-        """The config of a (YAML) mapping; lists become tuples; a bad key or value raises
-        :class:`ConfigError` naming ``where.<key>`` and the allowed values."""
-        if values is not None and not isinstance(values, Mapping):
-            raise ConfigError(f"{where} = {values!r}: must be a mapping of ProceduralConfig "
-                              f"fields {sorted(cls.__dataclass_fields__)}")
-        values = dict(values or {})
-        unknown = sorted(set(values) - set(cls.__dataclass_fields__))
-        if unknown:
-            raise ConfigError(f"{where}: unknown key(s) {unknown}; known: "
-                              f"{sorted(cls.__dataclass_fields__)}")
-        defaults = cls()
-        merged = {name: values.get(name, getattr(defaults, name))
-                  for name in cls.__dataclass_fields__}
-        merged = {k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in merged.items()}
-        check_procedural(merged["layouts"], merged["size_m"], merged["density"], where)
-        return cls(**merged)
+        """The config of a (YAML) mapping; a bad key or value raises :class:`ConfigError`
+        naming ``where.<key>`` and the allowed values (:func:`rasls.structured.build`)."""
+        from rasls.structured import build
 
-    def check_map(self, map_size_m: Sequence[float], where: str = "procedural") -> None:
+        return build(cls, values, where)
+
+    def check_map(self, map_size_m: Sequence[float], where: str = "ProceduralConfig") -> None:
         """Refuse sides larger than the belief map (``mapping.map_size_m``)."""
-        if self.size_m[1] > min(map_size_m):
-            raise ConfigError(f"{where}.size_m = {list(self.size_m)}: the high end must fit the "
-                              f"belief map (mapping.map_size_m = {list(map_size_m)}), i.e. lie in "
-                              f"[{MIN_OFFICE_SIDE_M:g}, {min(map_size_m):g}] m")
+        require(self.size_m[1] <= min(map_size_m), where, "size_m",
+                f"the high end must fit the belief map (mapping.map_size_m = "
+                f"{list(map_size_m)}), i.e. lie in [{MIN_OFFICE_SIDE_M:g}, "
+                f"{min(map_size_m):g}] m", list(self.size_m))
 
 
 def _range_problem(value: Any, lo: float, hi: float) -> str | None:
@@ -168,18 +163,15 @@ def check_procedural(layouts: Any, size_m: Any, density: Any, where: str) -> Non
     names = ", ".join(LAYOUT_NAMES)
     if (isinstance(layouts, str) or not isinstance(layouts, (tuple, list)) or not layouts
             or not all(isinstance(n, str) for n in layouts)):
-        raise ConfigError(f"{where}.layouts = {layouts!r}: must be a non-empty list of layout "
-                          f"names, from: {names}")
+        require(False, where, "layouts", f"must be a non-empty list of layout names, from: "
+                f"{names}", layouts)
     unknown = [n for n in layouts if n not in LAYOUTS]
-    if unknown:
-        raise ConfigError(f"{where}.layouts = {list(layouts)!r}: unknown layout(s) {unknown}; "
-                          f"known: {names}")
+    require(not unknown, where, "layouts", f"unknown layout(s) {unknown}; known: {names}",
+            list(layouts))
     rule = _range_problem(size_m, MIN_OFFICE_SIDE_M, MAX_OFFICE_SIDE_M)
-    if rule:
-        raise ConfigError(f"{where}.size_m = {size_m!r}: {rule} (outer sides in metres)")
+    require(rule is None, where, "size_m", f"{rule} (outer sides in metres)", size_m)
     rule = _range_problem(density, 0.0, 1.0)
-    if rule:
-        raise ConfigError(f"{where}.density = {density!r}: {rule} (furniture density)")
+    require(rule is None, where, "density", f"{rule} (furniture density)", density)
 
 
 # --------------------------------------------------------------------------------------------------

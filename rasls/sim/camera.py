@@ -6,9 +6,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from rasls.config import CameraConfig
+from rasls.sim.bullet import pb
 from rasls.sim.world import OfficeWorld
 
 

@@ -23,12 +23,12 @@ import operator
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from rasls.config import RobotConfig
 from rasls.mapping.slam import wrap_angle
 from rasls.scene.model import Scene
 from rasls.scene.shapes import Box, object_boxes, wall_box
+from rasls.sim.bullet import pb
 
 # Triangles of a unit box with corners indexed by the bits (x, y, z) of the index.
 _BOX_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)

@@ -4,6 +4,8 @@ the same scenes and seeds, in the standard environment each policy was trained w
     python -m rasls.training.compare "policies=[policies/rasls.pt,policies/ariadne.pt]" \\
         scenes=val episodes=3 max_steps=32 seed=0 out=runs/compare
 
+``--help`` lists the keys.
+
 Every method runs ``episodes`` episodes on each scene, episode ``e`` of a scene seeded
 ``seed + e`` for all methods. The greedy action of a policy is its masked argmax; the random
 neighbour picks uniformly among the valid slots (``ActionMask``). Writes ``compare.json`` and
@@ -13,9 +15,11 @@ steps) and prints the table.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,15 +29,39 @@ from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 import rasls
-from rasls.cli import UsageError, parse_key_values
-from rasls.config import merge_overrides
-from rasls.env.gym import resolve_scenes
+from rasls.config import WorldConfig, from_mapping, require, require_int
 from rasls.models import load_policy
 from rasls.scene import Scene
+from rasls.scene.resolve import resolve_scenes
+from rasls.structured import EXIT_USAGE, command
 
-DEFAULTS = {"policies": [], "scenes": "val", "episodes": 3, "max_steps": 32, "seed": 0,
-            "out": "", "random": True}
 RANDOM = "random_neighbour"
+
+
+@dataclass
+class CompareArgs:
+    """The keys of ``python -m rasls.training.compare``."""
+
+    policies: list[str] = field(default_factory=list)
+    """Policy files (``policy.pt`` of a run, or ``policies/<method>.pt``)."""
+    scenes: str = "val"
+    """Scenes: an embedded split, test, a scene file or folder."""
+    episodes: int = 3
+    """Episodes per scene; episode e of a scene is seeded seed + e for every method."""
+    max_steps: int = 32
+    """Decision budget per episode."""
+    seed: int = 0
+    """Seed of the first episode of every scene."""
+    out: str = ""
+    """Folder for compare.json and compare.md (empty: print the table only)."""
+    random: bool = True
+    """Also run a random-neighbour policy (in the first policy's environment)."""
+
+    def __post_init__(self) -> None:
+        require_int(self, 1, "episodes", "max_steps")
+        require_int(self, 0, "seed")
+        require(bool(self.policies) or self.random, "CompareArgs", "policies",
+                "nothing to compare: give policies=[...] or random=true", self.policies)
 
 
 def greedy_episode(env: EnvBase, actor: torch.nn.Module | None, max_steps: int,
@@ -59,8 +87,9 @@ def run_method(scene: Scene, actor: torch.nn.Module | None, chain: dict[str, Any
     """``episodes`` greedy episodes of ``actor`` (random valid slots when ``None``) on
     ``scene`` in the world the policy was trained in (``world`` overrides), episode ``e`` seeded
     ``seed + e``; one row per episode."""
-    world = merge_overrides(world, {"episode": {"max_decision_steps": max_steps}})
-    env = rasls.make_env(scene, chain=chain, **world)
+    config = from_mapping(WorldConfig, world)
+    config.episode = dataclasses.replace(config.episode, max_decision_steps=max_steps)
+    env = rasls.make_env(scene, chain=chain, **dataclasses.asdict(config))
     try:
         return [greedy_episode(env, actor, max_steps, seed + e) for e in range(episodes)]
     finally:
@@ -113,27 +142,22 @@ def table_markdown(results: dict[str, dict], max_steps: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+@command(CompareArgs, "rasls.training.compare", __doc__)
+def main(args: CompareArgs) -> int:
     try:
-        args = parse_key_values(list(sys.argv[1:] if argv is None else argv), DEFAULTS)
-        for key in ("episodes", "max_steps"):
-            if args[key] < 1:
-                raise UsageError(f"{key}={args[key]}: must be at least 1")
-        policies = method_names([Path(p) for p in args["policies"]])
+        policies = method_names([Path(p) for p in args.policies])
         for path in policies.values():
             if not path.is_file():
-                raise UsageError(f"policies: {path}: no such file")
-        if not policies and not args["random"]:
-            raise UsageError("nothing to compare: give policies=[...] or random=true")
-        scenes = resolve_scenes(args["scenes"])
-        results = compare(policies, scenes, args["episodes"], args["max_steps"], args["seed"],
-                          args["random"])
-    except (UsageError, ValueError) as err:
+                raise ValueError(f"policies: {path}: no such file")
+        scenes = resolve_scenes(args.scenes)
+        results = compare(policies, scenes, args.episodes, args.max_steps, args.seed,
+                          args.random)
+    except ValueError as err:
         print(f"rasls.training.compare: {err}", file=sys.stderr)
-        return 2
-    table = table_markdown(results, args["max_steps"])
-    if args["out"]:
-        out = Path(args["out"])
+        return EXIT_USAGE
+    table = table_markdown(results, args.max_steps)
+    if args.out:
+        out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "compare.json").write_text(json.dumps(results, indent=2) + "\n")
         (out / "compare.md").write_text(table)

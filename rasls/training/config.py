@@ -1,13 +1,16 @@
-"""Validated training settings: the Hydra config groups of ``configs/`` as frozen dataclasses.
+"""Validated training settings: the Hydra config groups of ``configs/`` as structured configs.
 
-``TrainSettings.from_dict`` takes the resolved Hydra config (a plain mapping) and refuses an
-unknown key or a bad value with a message naming the group and the key, before anything runs.
-The ``env.world`` and ``env.chain`` mappings are checked by building the world and chain configs.
+:class:`TrainSettings` is the schema of ``python -m rasls.train``: it is registered in Hydra's
+``ConfigStore`` (:func:`register_schema`), so composing the YAML groups already refuses an unknown
+key or a value of the wrong type, and :func:`settings_from` builds it from the composed (or a
+saved) config, refusing a value out of range with a message naming the key as a command line
+spells it (``optim.batch_size``), before anything runs.
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,7 +19,6 @@ import torch
 from rasls.config import (
     ConfigError,
     WorldConfig,
-    from_mapping,
     is_finite_number,
     require,
     require_int,
@@ -26,33 +28,24 @@ from rasls.env.chain import ChainConfig
 from rasls.scene.procedural import ProceduralConfig
 
 
-@dataclass(frozen=True)
+@dataclass
 class EnvSection:
     train_scenes: str = "procedural"
-    """A scene source name or path (see :func:`rasls.scene.resolve.resolve_scenes`)."""
+    """A scene source name or path (see rasls.scene.resolve.resolve_scenes)."""
     eval_scenes: str = "val"
-    world: dict = field(default_factory=dict)
-    chain: dict = field(default_factory=dict)
-    procedural: dict = field(default_factory=dict)
-    """:class:`rasls.scene.procedural.ProceduralConfig` fields: ``layouts``, ``size_m``,
-    ``density``; what ``procedural`` scenes draw."""
+    """The scenes of the greedy evaluation during training."""
+    world: WorldConfig = field(default_factory=WorldConfig)
+    chain: ChainConfig = field(default_factory=ChainConfig)
+    procedural: ProceduralConfig = field(default_factory=ProceduralConfig)
 
     def __post_init__(self) -> None:
-        world = self.world_config()  # validates
-        self.chain_config()
-        self.procedural_config().check_map(world.mapping.map_size_m, "env.procedural")
-
-    def world_config(self) -> WorldConfig:
-        return from_mapping(WorldConfig, self.world, "env.world")
-
-    def procedural_config(self) -> ProceduralConfig:
-        return ProceduralConfig.from_mapping(self.procedural, "env.procedural")
-
-    def chain_config(self) -> ChainConfig:
-        return from_mapping(ChainConfig, self.chain, "env.chain")
+        try:
+            self.procedural.check_map(self.world.mapping.map_size_m)
+        except ConfigError as err:
+            raise err.under("procedural") from None
 
 
-@dataclass(frozen=True)
+@dataclass
 class ModelSection:
     preset: str = "cpu"
 
@@ -63,7 +56,7 @@ class ModelSection:
                 self.preset)
 
 
-@dataclass(frozen=True)
+@dataclass
 class LossSection:
     gamma: float = 0.99
     target_update_tau: float = 0.005
@@ -87,7 +80,7 @@ class LossSection:
                 "target_entropy", "must be 'auto' or a finite number", self.target_entropy)
 
 
-@dataclass(frozen=True)
+@dataclass
 class CollectorSection:
     workers: int = 2
     frames_per_batch: int = 64
@@ -105,7 +98,7 @@ class CollectorSection:
                 "start_method", "must be spawn, fork or forkserver", self.start_method)
 
 
-@dataclass(frozen=True)
+@dataclass
 class OptimSection:
     actor_lr: float = 3e-4
     value_lr: float = 3e-4
@@ -152,7 +145,7 @@ class OptimSection:
         return out
 
 
-@dataclass(frozen=True)
+@dataclass
 class LoggerSection:
     tensorboard: Any = "auto"
     """``"auto"`` (when the package is installed), ``True`` or ``False``."""
@@ -161,10 +154,6 @@ class LoggerSection:
     def __post_init__(self) -> None:
         require(self.tensorboard in ("auto", True, False), "logger", "tensorboard",
                 "must be auto, true or false", self.tensorboard)
-
-
-SECTIONS = {"env": EnvSection, "model": ModelSection, "loss": LossSection,
-            "collector": CollectorSection, "optim": OptimSection, "logger": LoggerSection}
 
 
 DEVICE = re.compile(r"cpu|auto|cuda(:\d+)?")
@@ -178,7 +167,7 @@ def resolve_device(name: str) -> torch.device:
     return torch.device(name)
 
 
-@dataclass(frozen=True)
+@dataclass
 class TrainSettings:
     """Everything ``python -m rasls.train`` reads."""
 
@@ -203,24 +192,27 @@ class TrainSettings:
         require(isinstance(self.device, str) and DEVICE.fullmatch(self.device) is not None,
                 "TrainSettings", "device", "must be cpu, cuda, cuda:N or auto", self.device)
 
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> TrainSettings:
-        values = {k: v for k, v in values.items() if k != "hydra"}
-        known = {f for f in cls.__dataclass_fields__}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ConfigError(f"unknown top-level key(s) {unknown}; known: {sorted(known)}")
-        kwargs: dict[str, Any] = {}
-        for name, value in values.items():
-            section = SECTIONS.get(name)
-            if section is None:
-                kwargs[name] = value
-                continue
-            if not isinstance(value, dict):
-                raise ConfigError(f"{name} = {value!r}: must be a mapping")
-            fields = set(section.__dataclass_fields__)
-            bad = sorted(set(value) - fields)
-            if bad:
-                raise ConfigError(f"{name}: unknown key(s) {bad}; known: {sorted(fields)}")
-            kwargs[name] = section(**value)
-        return cls(**kwargs)
+
+SCHEMA_NAME = "rasls_train_schema"
+"""The name :class:`TrainSettings` is stored under in Hydra's ``ConfigStore``."""
+
+
+def register_schema() -> None:
+    """Store :class:`TrainSettings` in Hydra's ``ConfigStore`` (the first entry of
+    ``configs/config.yaml``'s defaults list), so that composition type-checks every key."""
+    from hydra.core.config_store import ConfigStore
+
+    ConfigStore.instance().store(name=SCHEMA_NAME, node=TrainSettings)
+
+
+def settings_from(config: Mapping[str, Any]) -> TrainSettings:
+    """:class:`TrainSettings` from a composed or saved config (Hydra's own ``hydra`` key is
+    ignored; keys a saved config lacks take their defaults).
+
+    Raises:
+        ConfigError: an unknown key, a wrong type or a value out of range, named by its dotted
+            key.
+    """
+    from rasls.structured import build
+
+    return build(TrainSettings, {k: v for k, v in config.items() if k != "hydra"})

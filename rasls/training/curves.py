@@ -13,19 +13,21 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 SUMMARY_WINDOW = 5
-"""Logged batches the summary's final figures average over."""
+"""Logged batches the summary's ``recent_*`` figures average over."""
 
 
 def summarise_run(result: Any) -> dict[str, Any]:
-    """Counters, final training figures (mean over the last batches) and the last greedy
+    """Counters, recent training figures (``recent_<key>``: the mean over the last
+    :data:`SUMMARY_WINDOW` logged batches, ``recent_window_batches``) and the last greedy
     evaluation of a :class:`rasls.training.loop.TrainResult`."""
     history = result.history
-    summary: dict[str, Any] = {"run_dir": str(result.run_dir), **vars(result.counters)}
+    summary: dict[str, Any] = {"run_dir": str(result.run_dir), **vars(result.counters),
+                               "recent_window_batches": SUMMARY_WINDOW}
     for key in ("episode_coverage", "episode_success", "episode_length", "reward", "loss_qvalue",
                 "loss_actor", "alpha", "entropy", "frames_per_s"):
         values = [row[key] for row in history if key in row][-SUMMARY_WINDOW:]
         if values:
-            summary[f"final_{key}"] = float(np.mean(values))
+            summary[f"recent_{key}"] = float(np.mean(values))
     if result.evaluations:
         summary["last_evaluation"] = result.evaluations[-1]
     return summary

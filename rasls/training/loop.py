@@ -35,7 +35,6 @@ from typing import Any
 
 import numpy as np
 import torch
-import torch.multiprocessing as mp
 from tensordict import TensorDict, TensorDictBase
 from torchrl.collectors import MultiSyncCollector
 from torchrl.envs import EnvBase
@@ -44,9 +43,9 @@ from torchrl.record.loggers import CSVLogger, Logger
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 import rasls
-from rasls.env.gym import resolve_scenes
 from rasls.losses import SharedTrunkSACLoss
 from rasls.models import SharedActorCritic, model_config, probabilistic_actor, save_policy
+from rasls.scene.resolve import resolve_scenes
 from rasls.training.checkpoint import (
     REPLAY,
     CheckpointError,
@@ -66,6 +65,7 @@ from rasls.training.replay import (
     transition_keys,
 )
 from rasls.training.run_files import HISTORY_FILE, POLICY_FILE
+from rasls.training.start_method import using_start_method
 from rasls.transforms import GraphAugmentation
 
 SEED_STRIDE = 1_000_000_000
@@ -81,7 +81,8 @@ RECENT_EPISODES = 20
 def make_env_factory(settings: TrainSettings, scenes: str) -> functools.partial:
     """A picklable factory of the standard environment (for spawned collector workers)."""
     return functools.partial(rasls.make_env, scenes, chain=settings.env.chain,
-                             procedural=settings.env.procedural, **settings.env.world)
+                             procedural=settings.env.procedural,
+                             **asdict(settings.env.world))
 
 
 def episode_stats(batch: TensorDictBase, success_coverage: float) -> list[dict[str, float]]:
@@ -261,7 +262,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
     torch.manual_seed(settings.seed)
     device = resolve_device(settings.device)
 
-    success_coverage = settings.env.world_config().episode.success_coverage
+    success_coverage = settings.env.world.episode.success_coverage
     probe = make_env_factory(settings, settings.env.train_scenes)()
     num_features = probe.observation_spec["node_features"].shape[-1]
     graph = next(t for t in probe.transform if isinstance(t, GraphAugmentation))
@@ -373,8 +374,8 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
                     (history, evaluations, episodes), settings)
     for env in eval_envs:
         env.close()
-    save_policy(run_dir / POLICY_FILE, policy, net, num_features, k, settings.env.chain,
-                settings.env.world)
+    save_policy(run_dir / POLICY_FILE, policy, net, num_features, k,
+                asdict(settings.env.chain), asdict(settings.env.world))
     if len(replay):
         (run_dir / "replay_bytes_per_transition.txt").write_text(
             f"{bytes_per_transition(replay):.0f}\n")
@@ -394,18 +395,18 @@ def _make_collector(settings: TrainSettings, policy: torch.nn.Module, remaining:
                     counters: Counters,
                     weight_sync: SharedMemWeightSyncScheme) -> MultiSyncCollector:
     c = settings.collector
-    if mp.get_start_method(allow_none=True) != c.start_method:
-        mp.set_start_method(c.start_method, force=True)
     frames_per_batch = c.frames_per_batch
     total = math.ceil(remaining / frames_per_batch) * frames_per_batch
-    collector = MultiSyncCollector(
-        [make_env_factory(settings, settings.env.train_scenes)] * c.workers,
-        policy=policy, frames_per_batch=frames_per_batch, total_frames=total,
-        init_random_frames=max(0, c.init_random_frames - counters.frames),
-        exploration_type=ExplorationType.RANDOM, num_threads=settings.threads,
-        num_sub_threads=1, cat_results="stack",
-        # Atomic: workers act with the weights of the last update_policy_weights_(), never a mix.
-        weight_sync_schemes={"policy": weight_sync})
+    with using_start_method(c.start_method):  # the workers start now
+        collector = MultiSyncCollector(
+            [make_env_factory(settings, settings.env.train_scenes)] * c.workers,
+            policy=policy, frames_per_batch=frames_per_batch, total_frames=total,
+            init_random_frames=max(0, c.init_random_frames - counters.frames),
+            exploration_type=ExplorationType.RANDOM, num_threads=settings.threads,
+            num_sub_threads=1, cat_results="stack",
+            # Atomic: workers act with the weights of the last update_policy_weights_(), never
+            # a mix.
+            weight_sync_schemes={"policy": weight_sync})
     # Distinct worker seeds that also differ between a run and its resumed continuation.
     collector.set_seed(settings.seed * SEED_STRIDE + counters.frames)
     return collector
