@@ -20,12 +20,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import yaml
+from matplotlib.figure import Figure
 
 from rasls.cli import UsageError, parse_key_values
 from rasls.training.run_files import CONFIG_FILE, HISTORY_FILE
@@ -111,7 +108,8 @@ def table_markdown(table: dict[str, dict[str, Any]], window: int) -> str:
 
 
 def plot_fig7(curves: dict[str, np.ndarray], out_png: Path, window: int) -> Path:
-    fig, ax = plt.subplots(figsize=(6.5, 4))
+    fig = Figure(figsize=(6.5, 4))
+    ax = fig.subplots()
     for name, values in sorted(curves.items()):
         x = np.arange(1, values.shape[1] + 1)
         mean, std = values.mean(axis=0), values.std(axis=0)
@@ -122,7 +120,6 @@ def plot_fig7(curves: dict[str, np.ndarray], out_png: Path, window: int) -> Path
     ax.legend(loc="lower right")
     fig.tight_layout()
     fig.savefig(out_png, dpi=110)
-    plt.close(fig)
     return out_png
 
 

@@ -58,12 +58,10 @@ def table_markdown(summary: dict[str, dict]) -> str:
 
 
 def plot_coverage(summary: dict[str, dict], out_png: Path) -> Path:
-    import matplotlib
+    from matplotlib.figure import Figure  # loaded only when drawing
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     for method, s in summary.items():
         mean = np.array(s["coverage_per_step"])
         std = np.array(s["coverage_per_step_std"])
@@ -77,5 +75,4 @@ def plot_coverage(summary: dict[str, dict], out_png: Path) -> Path:
     ax.legend()
     fig.tight_layout()
     fig.savefig(out_png, dpi=110)
-    plt.close(fig)
     return out_png

@@ -6,11 +6,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 SUMMARY_WINDOW = 5
 """Logged batches the summary's final figures average over."""
@@ -36,7 +33,8 @@ def plot_learning_curve(history: Sequence[dict[str, float]],
                         title: str = "") -> Path:
     """Coverage at episode end (training episodes and greedy evaluations), the Q loss and the
     temperature against collected frames."""
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig = Figure(figsize=(13, 3.6))
+    axes = fig.subplots(1, 3)
     rows = [r for r in history if "episode_coverage" in r]
     if rows:
         axes[0].plot([r["frames"] for r in rows], [r["episode_coverage"] for r in rows], ".-",
@@ -57,5 +55,4 @@ def plot_learning_curve(history: Sequence[dict[str, float]],
     out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_png, dpi=110)
-    plt.close(fig)
     return out_png
