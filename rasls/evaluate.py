@@ -20,6 +20,8 @@ Keys:
 - ``map_size=[w,h]``: the belief map's size in metres, for maps larger than the configured
   16 x 16 m (empty: the configured size). The learned policies were trained on the configured
   size; their candidate lattice spreads over whatever map size is set.
+- ``animations``: write ``animation_<method>.gif`` beside each trajectory plot (``true``, the
+  default; ``false`` saves drawing them, a few seconds per method).
 
 Writes into ``out``: ``episodes.csv`` (one row per episode, appended as episodes finish, so a
 partial run leaves a valid file), ``summary.json`` (per method: success rate, exploration time and
@@ -28,7 +30,8 @@ planning milliseconds per decision), ``table.md`` (the layout of the paper's Tab
 ``coverage.png`` (mean coverage per decision step with a one-standard-deviation band: Fig. 5),
 one trajectory plot per method (``trajectory_<method>.png``: its first successful episode on the
 first scene, or its first episode there when none succeeded, as Fig. 6; every episode of that
-scene is drawn in ``trajectories/``) and ``run.json`` (what was evaluated).
+scene is drawn in ``trajectories/``), ``animation_<method>.gif`` (that episode decision by
+decision, see :mod:`rasls.evaluation.animation`) and ``run.json`` (what was evaluated).
 """
 
 from __future__ import annotations
@@ -60,7 +63,8 @@ PAPER_DECISION_BUDGET = 32
 
 DEFAULTS = {"scenes": "val", "methods": ["frontier"], "episodes": 1, "seed": 0,
             "checkpoint": "", "out": "runs/evaluate", "max_steps": PAPER_DECISION_BUDGET,
-            "slam": "pose_graph", "workers": 0, "resolution": 0.0, "start": [], "map_size": []}
+            "slam": "pose_graph", "workers": 0, "resolution": 0.0, "start": [], "map_size": [],
+            "animations": True}
 """Command-line keys and their defaults (see the module docstring)."""
 
 
@@ -126,7 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args["out"])
     try:
         summary = evaluate(scenes, methods, args["episodes"], args["seed"], out, config,
-                           workers=args["workers"])
+                           workers=args["workers"], animations=args["animations"])
     except EpisodeFailed as err:
         print(f"rasls.evaluate: {err}", file=sys.stderr)
         return 1
@@ -136,7 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"mean final coverage {s['final_coverage_mean']:.3f}, "
               f"{s['planning_ms_per_decision']:.1f} ms planning per decision")
     print(f"wrote {out}/episodes.csv, summary.json, table.md, coverage.png, trajectory_*.png, "
-          "run.json")
+          f"{'animation_*.gif, ' if args['animations'] else ''}run.json")
     return 0
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from tensordict import TensorDictBase
@@ -15,8 +16,13 @@ from torchrl.envs.utils import step_mdp
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.navigation.navigator import NavigationStatus
 
+if TYPE_CHECKING:
+    from rasls.evaluation.animation import EpisodeFrames
+
 Planner = Callable[[TensorDictBase], TensorDictBase]
 """Writes ``action`` into an observation and returns it."""
+Observer = Callable[[TensorDictBase], None]
+"""Sees each stepped tensordict (an observation, its ``action`` and the ``next`` observation)."""
 
 CSV_DECIMALS = 4
 """Decimals kept in ``episodes.csv`` (the simulation's float32 figures carry no more)."""
@@ -47,15 +53,16 @@ class EpisodeRecord:
     coverage_per_step: list[float] = field(default_factory=list)
     trajectory_xy: np.ndarray | None = field(default=None, repr=False)
     decision_xy: np.ndarray | None = field(default=None, repr=False)
+    frames: EpisodeFrames | None = field(default=None, repr=False, compare=False)
+    """The episode's animation frames, when it was recorded (:mod:`rasls.evaluation.animation`)."""
 
     CSV_FIELDS = ("method", "scene", "episode", "seed", "success", "crashed", "final_coverage",
                   "decision_steps", "exploration_time_s", "path_length_m", "collisions",
                   "planning_ms_per_decision", "ate_rmse_m", "map_accuracy")
 
     def csv_row(self) -> dict[str, object]:
-        row = asdict(self)
-        return {k: round(row[k], CSV_DECIMALS) if isinstance(row[k], float) else row[k]
-                for k in self.CSV_FIELDS}
+        row = {k: getattr(self, k) for k in self.CSV_FIELDS}
+        return {k: round(v, CSV_DECIMALS) if isinstance(v, float) else v for k, v in row.items()}
 
 
 def bare_env(env: EnvBase) -> RASLSEnv:
@@ -67,10 +74,11 @@ def bare_env(env: EnvBase) -> RASLSEnv:
 
 
 def run_episode(env: EnvBase, planner: Planner, method: str, episode: int,
-                seed: int) -> EpisodeRecord:
+                seed: int, observer: Observer | None = None) -> EpisodeRecord:
     """One episode of ``planner`` on ``env`` (a :class:`RASLSEnv` or one in a transform chain),
     seeded with ``seed``; it ends when the environment says done (success coverage reached,
-    a crash, or the decision budget spent)."""
+    a crash, or the decision budget spent). ``observer``, when given, sees every step (outside
+    the timed planning)."""
     base = bare_env(env)
     env.set_seed(seed)
     td = env.reset()
@@ -90,6 +98,8 @@ def run_episode(env: EnvBase, planner: Planner, method: str, episode: int,
         # The transform chain's share of the step is the method's work, not the world's.
         chain_s = max(time.perf_counter() - planned - base.last_step_wall_s, 0.0)
         planning_s.append(planned - start + chain_s)
+        if observer is not None:
+            observer(td)
         nxt = td["next"]
         collisions += int(nxt["nav_status"].item() == NavigationStatus.COLLISION)
         coverage.append(float(nxt["coverage"]))

@@ -17,7 +17,7 @@ import traceback
 from collections import OrderedDict
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +26,7 @@ from torchrl.envs import EnvBase
 from tqdm import tqdm
 
 from rasls.config import WorldConfig
+from rasls.evaluation.animation import EpisodeRecorder, episode_title, write_episode_animations
 from rasls.evaluation.episodes import EpisodeRecord, bare_env, run_episode
 from rasls.evaluation.methods import Method
 from rasls.evaluation.summary import plot_coverage, summarise, table_markdown
@@ -49,42 +50,53 @@ def trajectory_plot_name(method: str) -> str:
 
 @dataclass(frozen=True)
 class EpisodeTask:
-    """One episode to run; ``render_png`` draws it (trajectory and decision points) when set."""
+    """One episode to run; ``render_png`` draws it (trajectory and decision points) when set,
+    ``animate`` records its animation frames."""
 
     method: Method
     scene: Scene
     episode: int
     seed: int
     render_png: Path | None = None
+    animate: bool = False
 
 
 def episode_tasks(methods: Sequence[Method], scenes: Sequence[Scene], episodes: int, seed: int,
-                  out: Path) -> list[EpisodeTask]:
+                  out: Path, animations: bool = True) -> list[EpisodeTask]:
     """Scene by scene, episode by episode, every method in turn (so a partial run has rows of
-    every method); every episode of the first scene is drawn (:func:`pick_trajectory_plots`)."""
+    every method); every episode of the first scene is drawn (:func:`pick_trajectory_plots`)
+    and, with ``animations``, recorded for its animation."""
     return [EpisodeTask(method, scene, e, seed + e,
                         out / TRAJECTORY_FOLDER / f"{method.name}_{scene.name}_{e}.png"
-                        if scene is scenes[0] else None)
+                        if scene is scenes[0] else None, animate=animations and scene is scenes[0])
             for scene in scenes for e in range(episodes) for method in methods]
+
+
+def fig6_episodes(tasks: Sequence[EpisodeTask], records: Sequence[EpisodeRecord],
+                  ) -> dict[str, tuple[EpisodeTask, EpisodeRecord]]:
+    """Per method, its first successful drawn episode (on the first scene, as the paper's
+    Fig. 6 shows successful explorations), or its first drawn episode when none succeeded."""
+    by_key = {(r.method, r.scene, r.episode): r for r in records}
+    chosen: dict[str, tuple[EpisodeTask, EpisodeRecord]] = {}
+    for task in tasks:  # in episode order
+        record = by_key.get(task_key(task))
+        if task.render_png is None or record is None:
+            continue
+        name = task.method.name
+        if name not in chosen or (record.success and not chosen[name][1].success):
+            chosen[name] = (task, record)
+    return chosen
 
 
 def pick_trajectory_plots(tasks: Sequence[EpisodeTask], records: Sequence[EpisodeRecord],
                           out: Path) -> dict[str, Path]:
-    """Copy, per method, the drawing of its first successful episode on the first scene (as the
-    paper's Fig. 6 shows successful explorations), or of its first episode there when none
-    succeeded, to ``trajectory_<method>.png``; returns the chosen drawings."""
-    success = {(r.method, r.scene, r.episode): r.success for r in records}
-    chosen: dict[str, tuple[Path, bool]] = {}
-    for task in tasks:  # in episode order
-        key = task_key(task)
-        if task.render_png is None or key not in success or not task.render_png.is_file():
-            continue
-        name = task.method.name
-        if name not in chosen or (success[key] and not chosen[name][1]):
-            chosen[name] = (task.render_png, success[key])
-    for name, (png, _) in chosen.items():
+    """Copy, per method, the drawing of its :func:`fig6_episodes` episode to
+    ``trajectory_<method>.png``; returns the chosen drawings."""
+    chosen = {name: task.render_png for name, (task, _) in fig6_episodes(tasks, records).items()
+              if task.render_png is not None and task.render_png.is_file()}
+    for name, png in chosen.items():
         shutil.copyfile(png, out / trajectory_plot_name(name))
-    return {name: png for name, (png, _) in chosen.items()}
+    return chosen
 
 
 class _EnvCache:
@@ -125,12 +137,13 @@ def _run_task(task: EpisodeTask) -> EpisodeRecord:
     assert _CACHE is not None and _CONFIG is not None, "worker not initialised"
     env = _CACHE.get(task.method, task.scene, _CONFIG)
     planner = task.method.make_planner(env, task.seed)
-    record = run_episode(env, planner, task.method.name, task.episode, task.seed)
+    recorder = EpisodeRecorder(env) if task.animate else None
+    record = run_episode(env, planner, task.method.name, task.episode, task.seed,
+                         observer=recorder)
     if task.render_png is not None:
-        outcome = "success" if record.success else "no success"
-        bare_env(env).render_episode(
-            task.render_png, f"{task.method.name} on {task.scene.name}, episode {task.episode}: "
-                             f"coverage {record.final_coverage:.2f}, {outcome}")
+        bare_env(env).render_episode(task.render_png, episode_title(record))
+    if recorder is not None:
+        record = replace(record, frames=recorder.frames(episode_title(record)))
     return record
 
 
@@ -178,11 +191,13 @@ def _in_workers(tasks: Sequence[EpisodeTask], config: WorldConfig, workers: int,
 
 def evaluate(scenes: Sequence[Scene], methods: Sequence[Method], episodes: int, seed: int,
              out: Path, config: WorldConfig, workers: int = 0,
-             progress: bool = True) -> dict[str, dict]:
+             progress: bool = True, animations: bool = True) -> dict[str, dict]:
     """Run every method for ``episodes`` episodes on each scene and write the outputs.
 
     Args:
         workers: worker processes (``0`` runs the episodes in this process).
+        animations: also write, per method, the animation of its Fig. 6 episode
+            (:mod:`rasls.evaluation.animation`).
 
     Returns:
         The summary (``summary.json``), per method in the order given.
@@ -192,7 +207,7 @@ def evaluate(scenes: Sequence[Scene], methods: Sequence[Method], episodes: int, 
             episode raised.
     """
     out.mkdir(parents=True, exist_ok=True)
-    tasks = episode_tasks(methods, scenes, episodes, seed, out)
+    tasks = episode_tasks(methods, scenes, episodes, seed, out, animations)
     (out / RUN_FILE).write_text(json.dumps({
         "methods": {m.name: str(m.checkpoint) if m.checkpoint else None for m in methods},
         "scenes": [s.name for s in scenes], "episodes_per_scene": episodes, "seed": seed,
@@ -228,6 +243,8 @@ def evaluate(scenes: Sequence[Scene], methods: Sequence[Method], episodes: int, 
         (out / TABLE_FILE).write_text(table_markdown(summary))
         plot_coverage(summary, out / COVERAGE_PLOT)
         pick_trajectory_plots(tasks, records, out)
+        write_episode_animations({name: record for name, (_, record)
+                                  in fig6_episodes(tasks, records).items()}, out)
     if failures:
         raise EpisodeFailed(f"{len(failures)} of {len(tasks)} episodes failed; the others are "
                             f"in {out / EPISODES_FILE}. First failure: {failures[0]}")
