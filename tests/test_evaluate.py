@@ -6,6 +6,7 @@ import csv
 import json
 
 import pytest
+from PIL import Image
 
 from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.bench import main as bench_main
@@ -70,6 +71,9 @@ def test_command_line_writes_every_output(tmp_path):
     for name in ("episodes.csv", "summary.json", "table.md", "coverage.png",
                  "trajectory_frontier.png"):
         assert (out / name).stat().st_size > 0
+    rows_so_far = list(csv.DictReader((out / "episodes.csv").open()))
+    with Image.open(out / "animation_frontier.gif") as gif:  # the Fig. 6 episode, animated
+        assert gif.n_frames == int(rows_so_far[0]["decision_steps"]) + 1
     rows = list(csv.DictReader((out / "episodes.csv").open()))
     assert len(rows) == 1 and rows[0]["method"] == "frontier" and rows[0]["success"] == "True"
     summary = json.loads((out / "summary.json").read_text())
