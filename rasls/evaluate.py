@@ -21,6 +21,8 @@ Keys (``--help`` lists them all, with their defaults):
   ``world.mapping.map_size_m=[w,h]`` sets the belief map's size in metres, for maps larger than
   16 x 16 m. The learned policies were trained on the configured size; their candidate lattice
   spreads over whatever map size is set.
+- ``animations``: write ``animation_<method>.gif`` beside each trajectory plot (``true``, the
+  default; ``false`` saves drawing them, a few seconds per method).
 
 Writes into ``out``: ``episodes.csv`` (one row per episode, appended as episodes finish, so a
 partial run leaves a valid file), ``summary.json`` (per method: success rate, exploration time and
@@ -96,6 +98,8 @@ class EvaluateArgs:
     """Metres per pixel of a floor-plan image given as scenes."""
     start: list[float] = field(default_factory=list)
     """The robot's start [x, y] or [x, y, yaw] (metres, radians) in a floor-plan image."""
+    animations: bool = True
+    """Write animation_<method>.gif beside each trajectory plot (a few seconds per method)."""
     world: WorldConfig = field(default_factory=evaluation_world)
 
     def __post_init__(self) -> None:
@@ -143,7 +147,7 @@ def main(args: EvaluateArgs) -> int:
     out = Path(args.out)
     try:
         summary = evaluate(scenes, methods, args.episodes, args.seed, out, args.world,
-                           workers=args.workers)
+                           workers=args.workers, animations=args.animations)
     except EpisodeFailed as err:
         print(f"rasls.evaluate: {err}", file=sys.stderr)
         return 1
@@ -153,7 +157,7 @@ def main(args: EvaluateArgs) -> int:
               f"mean final coverage {s['final_coverage_mean']:.3f}, "
               f"{s['planning_ms_per_decision']:.1f} ms planning per decision")
     print(f"wrote {out}/episodes.csv, summary.json, table.md, coverage.png, trajectory_*.png, "
-          "run.json")
+          f"{'animation_*.gif, ' if args.animations else ''}run.json")
     return 0
 
 
