@@ -44,7 +44,7 @@ and camera at their configured rates during motion, all in one process on one th
   end (scan matching, iSAM2, loop closures), ``map_redraw_ms`` with 300 keyframes and
   ``slam_decision_step``: a decision step of the waypoint environment under the oracle and under
   ``pose_graph`` on the same waypoints, and their ratio (see
-  :mod:`rasls.mapping.slam_eval`);
+  :mod:`rasls.slam_bench`);
 - ``diffmap_reward_ms``: the differential-map filter (``filter_new_area``) on the beliefs before and
   after one decision step, cropped to 300 x 300 cells.
 """
@@ -67,10 +67,10 @@ from rasls.baselines.random_waypoint import RandomWaypointPlanner
 from rasls.cli import UsageError, parse_key_values
 from rasls.config import WorldConfig
 from rasls.env.chain import ChainConfig, transformed_env
-from rasls.env.gym import resolve_scenes
 from rasls.env.simulation import OfficeSimulation
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.scene import Scene
+from rasls.scene.resolve import resolve_scenes
 from rasls.transforms import GraphAugmentation, filter_new_area
 
 DEFAULTS = {"steps": 40, "repeats": 200, "scene": "val", "seed": 0, "camera": "",
@@ -449,7 +449,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         figures.update(reward_figures(env, args["seed"], args["repeats"]))
         figures.update(scene_generation_figures(args["seed"]))
     if args["slam"]:
-        from rasls.mapping.slam_eval import decision_step_figures, slam_figures
+        from rasls.slam_bench import decision_step_figures, slam_figures
 
         figures.update(slam_figures(keyframes=300, seed=args["seed"]))
         figures["slam_decision_step"] = decision_step_figures(steps=8, seed=args["seed"])

@@ -42,14 +42,14 @@ import torch
 
 from rasls.cli import UsageError, parse_key_values
 from rasls.config import WorldConfig
-from rasls.env.gym import resolve_scenes
 from rasls.env.simulation import map_grid_for
 from rasls.evaluation.episodes import EpisodeRecord, run_episode
 from rasls.evaluation.methods import resolve_checkpoints
 from rasls.evaluation.runner import EpisodeFailed, evaluate
 from rasls.evaluation.summary import summarise, table_markdown
-from rasls.scene.loader import SceneError, check_scene
 from rasls.scene.occupancy_image import IMAGE_SUFFIXES
+from rasls.scene.resolve import resolve_scenes
+from rasls.scene.validation import SceneError, check_scene
 
 __all__ = ["DEFAULTS", "EpisodeRecord", "evaluate", "main", "run_episode", "summarise",
            "table_markdown"]

@@ -27,11 +27,13 @@ from typing import Any
 
 from rasls.cli import UsageError, parse_key_values
 from rasls.config import MappingConfig
+from rasls.scene.formats import load_scene
 from rasls.scene.generator import GENERATOR_PRESETS, generate_set
-from rasls.scene.loader import SceneError, load_scene, save_scene
+from rasls.scene.loader import save_scene
 from rasls.scene.model import Scene
 from rasls.scene.procedural import LAYOUT_NAMES, generate_layout_set
 from rasls.scene.raster import rasterize_scene
+from rasls.scene.validation import SceneError
 
 USAGE = """\
 usage:

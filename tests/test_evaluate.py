@@ -316,3 +316,15 @@ def test_a_reused_environment_gives_the_episode_of_a_fresh_one(tmp_path):
         rows[name] = {k: v for k, v in last.items()
                       if k not in ("episode", "planning_ms_per_decision")}
     assert rows["reused"] == rows["fresh"]
+
+
+def test_method_errors_are_the_librarys_own_value_errors(tmp_path):
+    from rasls.cli import UsageError
+    from rasls.evaluation import Method, MethodError, UnknownMethodError, resolve_checkpoints
+
+    with pytest.raises(UnknownMethodError, match="unknown method 'nope'") as unknown:
+        Method("nope")
+    with pytest.raises(MethodError, match="needs the checkpoint") as missing:
+        resolve_checkpoints(["rasls"], str(tmp_path))
+    for err in (unknown.value, missing.value):
+        assert isinstance(err, ValueError) and not isinstance(err, UsageError)

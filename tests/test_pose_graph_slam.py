@@ -1,7 +1,7 @@
 """Pose-graph SLAM: odometry noise, scan matching, loop closures, map redraws, metrics, config.
 
 The SLAM runs drive :class:`PoseGraphSlam` directly with scans cast by the simulator's lidar along
-scripted tours of the first embedded validation office (:mod:`rasls.mapping.slam_eval`), so that
+scripted tours of the first embedded validation office (:mod:`rasls.sim.tour`), so that
 runs with different settings see exactly the same inputs.
 """
 
@@ -42,8 +42,8 @@ from rasls.mapping.slam import (
     relative_pose,
     wrap_angle,
 )
-from rasls.mapping.slam_eval import LONG_TOUR_VAL_00, record_tour, run_slam, tour_poses
 from rasls.scene.embedded import load_embedded
+from rasls.sim.tour import LONG_TOUR_VAL_00, record_tour, run_slam, tour_poses
 from rasls.transforms import filter_new_area
 
 SHORT_TOUR = ((6.5, 2.2), (6.6, 4.4), (9.3, 4.3))
@@ -426,7 +426,7 @@ def test_robust_kernels_build(office, world):
 
 @pytest.mark.slow
 def test_slam_figures():
-    from rasls.mapping.slam_eval import slam_figures
+    from rasls.slam_bench import slam_figures
 
     figures = slam_figures(keyframes=300)
     assert figures["keyframes"] == 300

@@ -16,7 +16,6 @@ import rasls
 from rasls.config import ConfigError, WorldConfig
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.scene.embedded import load_embedded
-from rasls.scene.loader import check_scene
 from rasls.scene.model import Scene
 from rasls.scene.procedural import (
     LAYOUT_NAMES,
@@ -35,6 +34,7 @@ from rasls.scene.procedural import (
 )
 from rasls.scene.raster import rasterize_scene, robot_reachable, swept_area
 from rasls.scene.source import SceneList, SceneSource
+from rasls.scene.validation import check_scene
 from rasls.training.config import EnvSection, TrainSettings
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"

@@ -27,9 +27,10 @@ from rasls.scene.generator import (
     generate_office,
     generator_preset,
 )
-from rasls.scene.loader import check_scene, scene_from_dict, scene_to_dict
+from rasls.scene.loader import scene_from_dict, scene_to_dict
 from rasls.scene.raster import rasterize_scene, robot_reachable, swept_area
 from rasls.scene.shapes import object_footprint, wall_box
+from rasls.scene.validation import check_scene
 
 TRAIN = GENERATOR_PRESETS["train"]
 VAL = GENERATOR_PRESETS["val"]

@@ -18,15 +18,9 @@ from hypothesis import strategies as st
 import rasls.scene
 from rasls.config import RobotConfig
 from rasls.scene import CATEGORIES, SCENE_FORMAT, RobotStart, Scene, SceneObject, Wall
-from rasls.scene.loader import (
-    START_CLEARANCE_M,
-    SceneError,
-    check_scene,
-    load_scene,
-    save_scene,
-    scene_from_dict,
-    scene_to_dict,
-)
+from rasls.scene.formats import load_scene
+from rasls.scene.loader import save_scene, scene_from_dict, scene_to_dict
+from rasls.scene.validation import START_CLEARANCE_M, SceneError, check_scene
 
 
 def valid_document() -> dict[str, Any]:

@@ -23,9 +23,9 @@ from rasls.navigation.navigator import (
     Navigator,
     resample_path,
 )
-from rasls.scene.loader import check_scene
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
 from rasls.scene.source import SceneList, SceneSource
+from rasls.scene.validation import check_scene
 from rasls.sim.detector import Detector
 
 

@@ -33,12 +33,21 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from rasls.cli import UsageError
 from rasls.config import WorldConfig, from_mapping
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.evaluation.episodes import Planner
 from rasls.scene.model import Scene
 from rasls.training.run_files import POLICY_FILE
+
+
+class MethodError(ValueError):
+    """A method cannot be evaluated as asked: no policy file where a learned method needs one, or
+    a damaged one (the message names the method and the file). A ``ValueError``, so a command
+    line that reports ``ValueError`` as a usage error reports this one too."""
+
+
+class UnknownMethodError(MethodError):
+    """A method name that is not one of :data:`METHODS`."""
 
 
 def _frontier(env: RASLSEnv, seed: int) -> Planner:
@@ -88,9 +97,9 @@ class Method:
 
     def __post_init__(self) -> None:
         if self.name not in METHODS:
-            raise UsageError(f"unknown method {self.name!r}; known: {', '.join(METHODS)}")
+            raise UnknownMethodError(f"unknown method {self.name!r}; known: {', '.join(METHODS)}")
         if self.learned and self.checkpoint is None:
-            raise UsageError(f"method {self.name!r} is a learned policy and needs a checkpoint "
+            raise MethodError(f"method {self.name!r} is a learned policy and needs a checkpoint "
                              f"(checkpoint=<{self.name}.pt, a run folder or a folder holding "
                              f"{self.name}.pt>)")
 
@@ -150,24 +159,25 @@ def resolve_checkpoints(methods: Sequence[str], checkpoint: str) -> list[Method]
     before any episode runs.
 
     Raises:
-        UsageError: an unknown method, or a learned method without a usable policy file (the
-            message says which file is missing or damaged).
+        UnknownMethodError: an unknown method, or none.
+        MethodError: a learned method without a usable policy file (the message says which file
+            is missing or damaged).
     """
     unknown = [m for m in methods if m not in METHODS]
     if unknown or not methods:
-        raise UsageError(f"unknown or no method(s) {unknown}; known: {', '.join(METHODS)}")
+        raise UnknownMethodError(f"unknown or no method(s) {unknown}; known: {', '.join(METHODS)}")
     learned = [m for m in methods if m in LEARNED]
     files: dict[str, Path] = {}
     if learned:
         if not checkpoint:
-            raise UsageError(f"learned method(s) {learned} need checkpoint=<policy file, run "
+            raise MethodError(f"learned method(s) {learned} need checkpoint=<policy file, run "
                              "folder, or folder of <method>.pt files>")
         root = Path(checkpoint)
         if not root.exists():
-            raise UsageError(f"checkpoint={checkpoint}: no such file or folder")
+            raise MethodError(f"checkpoint={checkpoint}: no such file or folder")
         if root.is_file() or (root / POLICY_FILE).is_file():
             if len(learned) > 1:
-                raise UsageError(f"checkpoint={checkpoint} is one policy, but {len(learned)} "
+                raise MethodError(f"checkpoint={checkpoint} is one policy, but {len(learned)} "
                                  f"learned methods {learned} were asked for: give a folder "
                                  "holding " + ", ".join(f"{m}.pt" for m in learned))
             files[learned[0]] = root if root.is_file() else root / POLICY_FILE
@@ -175,13 +185,13 @@ def resolve_checkpoints(methods: Sequence[str], checkpoint: str) -> list[Method]
             for name in learned:
                 files[name] = root / f"{name}.pt"
                 if not files[name].is_file():
-                    raise UsageError(f"method {name!r} needs the checkpoint {files[name]}, which "
+                    raise MethodError(f"method {name!r} needs the checkpoint {files[name]}, which "
                                      "does not exist")
         for name, path in files.items():
             try:
                 _, meta = load_checkpoint(path)
             except ValueError as err:
-                raise UsageError(f"method {name!r}: {err}") from err
+                raise MethodError(f"method {name!r}: {err}") from err
             _warn_about_world(name, path, meta["world"])
     return [Method(m, files.get(m)) for m in methods]
 

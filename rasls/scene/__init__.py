@@ -3,15 +3,9 @@ procedural per-episode source, the test offices), scene sources, rasters, render
 occupancy images (ROS ``map_server`` maps, floor plans) as scenes."""
 
 from rasls.scene.embedded import embedded_scene_paths, generate_embedded, load_embedded
+from rasls.scene.formats import load_scene
 from rasls.scene.generator import OfficeGeneratorConfig, generate_office
-from rasls.scene.loader import (
-    SceneError,
-    check_scene,
-    load_scene,
-    save_scene,
-    scene_from_dict,
-    scene_to_dict,
-)
+from rasls.scene.loader import save_scene, scene_from_dict, scene_to_dict
 from rasls.scene.model import (
     CATEGORIES,
     OBSTACLE,
@@ -38,6 +32,7 @@ from rasls.scene.procedural import (
 from rasls.scene.raster import GroundTruthRaster, rasterize_scene
 from rasls.scene.resolve import resolve_scenes
 from rasls.scene.source import SceneList, SceneSource
+from rasls.scene.validation import SceneError, check_scene
 
 __all__ = [
     "CATEGORIES",

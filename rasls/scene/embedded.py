@@ -18,8 +18,8 @@ from importlib.resources import files
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from rasls.scene.formats import load_scene, scene_from_yaml
 from rasls.scene.generator import generate_set
-from rasls.scene.loader import load_scene, scene_from_yaml
 from rasls.scene.model import Scene
 
 if TYPE_CHECKING:

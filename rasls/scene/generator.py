@@ -48,7 +48,6 @@ from rasls.scene.layouts import (
     least_side_m,
     uniform_step,
 )
-from rasls.scene.loader import check_scene
 from rasls.scene.model import OBSTACLE, RobotStart, Scene, SceneObject, Wall
 from rasls.scene.raster import (
     component_of,
@@ -57,6 +56,7 @@ from rasls.scene.raster import (
     occupied_at_height,
     swept_area,
 )
+from rasls.scene.validation import check_scene
 
 ROOM_FUNCTIONS: tuple[str, ...] = ("office", "kitchen", "lounge")
 """What a room is furnished as: desks, a breakfast table, or a sofa corner."""
@@ -865,7 +865,7 @@ def generate_office(seed: int | np.random.SeedSequence, config: OfficeGeneratorC
             for a ``SeedSequence``).
 
     Returns:
-        A scene that passes :func:`rasls.scene.loader.check_scene`, with connected free floor.
+        A scene that passes :func:`rasls.scene.validation.check_scene`, with connected free floor.
     """
     cfg = config or GENERATOR_PRESETS["train"]
     rng = np.random.default_rng(seed)

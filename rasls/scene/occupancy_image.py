@@ -40,7 +40,7 @@ disjoint rectangles (:func:`occupied_rectangles`), and each rectangle becomes on
 rectangle. The scene holds no objects. Without a given start the robot starts at the free cell of
 the largest free region farthest from anything blocked (:func:`choose_start`), yaw 0.
 
-Every refusal is a :class:`~rasls.scene.loader.SceneError` naming the file, the entry and the
+Every refusal is a :class:`~rasls.scene.validation.SceneError` naming the file, the entry and the
 rule. Mind that an environment's belief map has a fixed size (``mapping.map_size_m``, 16 x 16 m by
 default, so at most 320 x 320 pixels at 0.05 m): :func:`rasls.env.simulation.map_grid_for` refuses
 a larger scene.
@@ -59,8 +59,8 @@ import numpy as np
 import yaml
 
 from rasls.config import RobotConfig
-from rasls.scene.loader import SceneError, _number_problem, _show, check_scene
 from rasls.scene.model import DEFAULT_WALL_HEIGHT_M, RobotStart, Scene, Wall
+from rasls.scene.validation import SceneError, check_scene, number_problem, show_value
 
 FREE_CELL = 0
 """A free cell of an occupancy grid (ROS ``nav_msgs/OccupancyGrid`` value)."""
@@ -175,14 +175,14 @@ def scene_from_map_yaml(data: Any, source: str = "<map>", path: Path | None = No
     """
     if not isinstance(data, Mapping):
         raise SceneError(source, "top level", f"a map_server map must be a mapping with keys "
-                                              f"{', '.join(MAP_YAML_KEYS)}; got {_show(data)}")
+                                              f"{', '.join(MAP_YAML_KEYS)}; got {show_value(data)}")
     for key in ("image", "resolution", "origin"):
         if key not in data:
             raise SceneError(source, key, "required key of a map_server map is missing "
                                           "(required: image, resolution, origin)")
     image = data["image"]
     if not isinstance(image, str) or not image.strip():
-        raise SceneError(source, "image", f"must be the image file's path, got {_show(image)}")
+        raise SceneError(source, "image", f"must be the image file's path, got {show_value(image)}")
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = (path.parent if path is not None else Path()) / image_path
@@ -190,7 +190,7 @@ def scene_from_map_yaml(data: Any, source: str = "<map>", path: Path | None = No
     origin = _origin(data["origin"], source)
     negate = data.get("negate", 0)
     if isinstance(negate, bool) or negate not in (0, 1):
-        raise SceneError(source, "negate", f"must be 0 or 1, got {_show(negate)}")
+        raise SceneError(source, "negate", f"must be 0 or 1, got {show_value(negate)}")
     mode = data.get("mode", "trinary")
     options = OccupancyImageOptions(
         occupied_thresh=_number(data.get("occupied_thresh", DEFAULT_OCCUPIED_THRESH),
@@ -321,7 +321,7 @@ def scene_from_occupancy(cells: np.ndarray, resolution_m: float,
 
     Raises:
         SceneError: no free cell, a start outside the free cells or too close to a wall, or a
-            scene that breaks :func:`~rasls.scene.loader.check_scene`.
+            scene that breaks :func:`~rasls.scene.validation.check_scene`.
 
     Example:
         >>> cells = np.full((20, 30), FREE_CELL, dtype=CELL_DTYPE)
@@ -507,7 +507,7 @@ def _given_start(start: Sequence[float], free: np.ndarray, resolution_m: float,
     if isinstance(start, (str, bytes)) or not isinstance(start, Sequence) \
             or len(start) not in (2, 3):
         raise SceneError(source, "robot.start", f"must be (x, y) or (x, y, yaw), got "
-                                                f"{_show(start)}")
+                                                f"{show_value(start)}")
     values = [_number(v, f"robot.start[{i}]", source) for i, v in enumerate(start)]
     x, y = values[0], values[1]
     yaw = values[2] if len(values) == 3 else 0.0
@@ -537,11 +537,11 @@ def _check_options(options: OccupancyImageOptions, source: str) -> None:
                                                 f"free_thresh = {options.free_thresh!r} and "
                                                 f"occupied_thresh = {options.occupied_thresh!r}")
     if options.mode not in MAP_MODES:
-        raise SceneError(source, "mode", f"unsupported mode {_show(options.mode)}; supported: "
+        raise SceneError(source, "mode", f"unsupported mode {show_value(options.mode)}; supported: "
                                          f"{', '.join(MAP_MODES)}")
     if options.unknown not in UNKNOWN_POLICIES:
         raise SceneError(source, "unknown", f"must be one of {', '.join(UNKNOWN_POLICIES)}, got "
-                                            f"{_show(options.unknown)}")
+                                            f"{show_value(options.unknown)}")
     height = _number(options.wall_height_m, "wall_height", source)
     if not height > 0:
         raise SceneError(source, "wall_height", f"must be positive, got {height!r}")
@@ -549,7 +549,7 @@ def _check_options(options: OccupancyImageOptions, source: str) -> None:
 
 def _number(value: Any, entry: str, source: str) -> float:
     """``value`` as a finite float; a :class:`SceneError` otherwise."""
-    rule = _number_problem(value)
+    rule = number_problem(value)
     if rule:
         raise SceneError(source, entry, rule)
     return float(value)
@@ -568,7 +568,7 @@ def _origin(value: Any, source: str) -> tuple[float, float]:
     """``[x, y, yaw]`` (or ``[x, y]``) with a zero yaw, as ``(x, y)``."""
     if not isinstance(value, (list, tuple)) or len(value) not in (2, 3):
         raise SceneError(source, "origin", f"must be a list [x, y, yaw] (metres, radians), got "
-                                           f"{_show(value)}")
+                                           f"{show_value(value)}")
     numbers = [_number(v, f"origin[{i}]", source) for i, v in enumerate(value)]
     if len(numbers) == 3 and abs(numbers[2]) > ORIGIN_YAW_TOLERANCE_RAD:
         raise SceneError(source, "origin[2]", f"a rotated map (origin yaw {numbers[2]!r} rad) is "

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from rasls.scene.embedded import SPLITS, load_embedded
-from rasls.scene.loader import load_scene
+from rasls.scene.formats import load_scene
 from rasls.scene.model import Scene
 from rasls.scene.occupancy_image import IMAGE_SUFFIXES, load_occupancy_image
 from rasls.scene.procedural import ProceduralConfig, ProceduralScenes, generate_test_offices
@@ -38,7 +38,7 @@ def resolve_scenes(scenes: str | Path | Scene | ProceduralScenes | Sequence[Scen
     :class:`~rasls.scene.procedural.ProceduralConfig` or its mapping).
 
     A ``.yaml`` file is a ``rasls-scene/1`` scene or a ROS ``map_server`` map
-    (:func:`~rasls.scene.loader.load_scene`). A ``.png`` or ``.pgm`` file is a floor plan
+    (:func:`~rasls.scene.formats.load_scene`). A ``.png`` or ``.pgm`` file is a floor plan
     (:func:`~rasls.scene.occupancy_image.load_occupancy_image`) of ``image_resolution_m`` metres
     per pixel, starting the robot at ``image_start`` (x, y, yaw), or where the loader chooses
     when ``None``; both apply to every image in a list. A folder's images are not loaded, only

@@ -27,9 +27,9 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 import rasls
 from rasls.cli import UsageError, parse_key_values
 from rasls.config import merge_overrides
-from rasls.env.gym import resolve_scenes
 from rasls.models import load_policy
 from rasls.scene import Scene
+from rasls.scene.resolve import resolve_scenes
 
 DEFAULTS = {"policies": [], "scenes": "val", "episodes": 3, "max_steps": 32, "seed": 0,
             "out": "", "random": True}

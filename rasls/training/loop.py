@@ -44,9 +44,9 @@ from torchrl.record.loggers import CSVLogger, Logger
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 import rasls
-from rasls.env.gym import resolve_scenes
 from rasls.losses import SharedTrunkSACLoss
 from rasls.models import SharedActorCritic, model_config, probabilistic_actor, save_policy
+from rasls.scene.resolve import resolve_scenes
 from rasls.training.checkpoint import (
     REPLAY,
     CheckpointError,
