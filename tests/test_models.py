@@ -659,6 +659,22 @@ def test_slot_attention_kernels_give_one_threads_results_on_several(threads) -> 
         assert torch.equal(a, b)
 
 
+def test_slot_attention_on_one_thread_never_starts_a_thread_pool() -> None:
+    """Collector workers may be forked, and GNU OpenMP's pool does not survive a fork."""
+    import subprocess
+    import sys
+
+    code = ("import torch, numba; torch.set_num_threads(1)\n"
+            "from rasls.models.sparse_attention import slot_attention\n"
+            "qkv = torch.randn(6, 3, 2, 4, requires_grad=True)\n"
+            "slot_attention(qkv, torch.zeros(6, 2, dtype=torch.long), 0.5).sum().backward()\n"
+            "try:\n    print(numba.threading_layer())\nexcept ValueError:\n    print('none')\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "none"
+
+
 def test_a_policy_file_of_the_gather_form_loads_into_the_default_form() -> None:
     """Same parameters, same outputs: files written before the other forms load unchanged."""
     old = make_actor(dataclasses.replace(SMALL, attention="gather"), F, K)

@@ -11,7 +11,10 @@ inputs.
 
 The kernels run on as many threads as torch does (``torch.get_num_threads()``): the forward pass
 splits the rows between them, the backward pass the heads (each head's gradients are written by
-one thread only, so the scattered accumulation into keys and values needs no locks).
+one thread only, so the scattered accumulation into keys and values needs no locks). With one
+torch thread (training's learner and every collector worker) they run compiled without
+parallelism, so numba's OpenMP pool is never started: GNU OpenMP does not survive ``fork``, and
+collector workers may be forked.
 
 :class:`SlotAttention` is the ``torch.autograd.Function``; :func:`slot_attention` its entry
 point. CPU float32 tensors only (the encoder uses the dense form on other devices).
@@ -30,7 +33,6 @@ from torch import Tensor
 __all__ = ["SlotAttention", "slot_attention"]
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True, parallel=True)
 def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.ndarray,
                     weights: np.ndarray) -> None:
     """``out[m, h] = sum_s w[m, s, h] v[slots[m, s], h]`` with ``w`` the softmax over the listed
@@ -72,7 +74,6 @@ def _forward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, out: np.nd
                     out[m, h, e] += w * qkv[j, 2, h, e]
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True, parallel=True)
 def _backward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, weights: np.ndarray,
                      grad_out: np.ndarray, grad_qkv: np.ndarray) -> None:
     """The gradient of :func:`_forward_kernel` with respect to ``qkv`` (keys and values
@@ -104,9 +105,22 @@ def _backward_kernel(qkv: np.ndarray, slots: np.ndarray, scale: float, weights: 
                     grad_qkv[j, 1, h, e] += grad_score * qkv[m, 0, h, e]
 
 
-def _use_torch_threads() -> None:
-    """Run the kernels on torch's thread count (capped at numba's pool)."""
-    numba.set_num_threads(max(1, min(torch.get_num_threads(), numba.config.NUMBA_NUM_THREADS)))
+_KERNEL_OPTIONS = {"nogil": True, "fastmath": True}
+_SERIAL = tuple(numba.njit(cache=True, **_KERNEL_OPTIONS)(k)
+                for k in (_forward_kernel, _backward_kernel))
+# Not cached: numba's on-disk cache keys a function by its source, not by ``parallel``.
+_PARALLEL = tuple(numba.njit(parallel=True, **_KERNEL_OPTIONS)(k)
+                  for k in (_forward_kernel, _backward_kernel))
+
+
+def _kernels() -> tuple[Any, Any]:
+    """The (forward, backward) kernels for torch's thread count: serial for one thread, else
+    parallel on that many threads (capped at numba's pool)."""
+    threads = min(torch.get_num_threads(), numba.config.NUMBA_NUM_THREADS)
+    if threads <= 1:
+        return _SERIAL
+    numba.set_num_threads(threads)
+    return _PARALLEL
 
 
 class SlotAttention(torch.autograd.Function):
@@ -121,8 +135,8 @@ class SlotAttention(torch.autograd.Function):
         rows, _, heads, width = qkv.shape
         out = qkv.new_empty(rows, heads, width)
         weights = qkv.new_empty(rows, slots.shape[1], heads)
-        _use_torch_threads()
-        _forward_kernel(qkv.numpy(), slots.numpy(), float(scale), out.numpy(), weights.numpy())
+        forward, _ = _kernels()
+        forward(qkv.numpy(), slots.numpy(), float(scale), out.numpy(), weights.numpy())
         ctx.save_for_backward(qkv, slots, weights)
         ctx.scale = float(scale)
         return out
@@ -131,8 +145,8 @@ class SlotAttention(torch.autograd.Function):
     def backward(ctx: Any, grad_out: Tensor) -> tuple[Tensor | None, ...]:
         qkv, slots, weights = ctx.saved_tensors
         grad_qkv = torch.zeros_like(qkv)
-        _use_torch_threads()
-        _backward_kernel(qkv.numpy(), slots.numpy(), ctx.scale, weights.numpy(),
+        _, backward = _kernels()
+        backward(qkv.numpy(), slots.numpy(), ctx.scale, weights.numpy(),
                          grad_out.detach().contiguous().numpy(), grad_qkv.numpy())
         return grad_qkv, None, None
 
