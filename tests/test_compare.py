@@ -11,6 +11,8 @@ import torch
 from rasls.models import load_policy, make_actor, model_config, random_observation, save_policy
 from rasls.training import compare
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def test_saved_policy_gives_the_same_greedy_actions(tmp_path):
     actor = make_actor(model_config("cpu"), 5, 20)
@@ -43,7 +45,7 @@ def test_a_saved_policy_records_its_world_and_compare_builds_that_world(tmp_path
 def test_a_policy_file_without_a_world_loads_with_the_defaults(tmp_path):
     actor = make_actor(model_config("cpu"), 4, 20)
     path = save_policy(tmp_path / "p.pt", actor, model_config("cpu"), 4, 20)
-    saved = torch.load(path, weights_only=False)
+    saved = torch.load(path, weights_only=True)
     del saved["world"]
     torch.save(saved, path)
     assert load_policy(path)[1]["world"] == {}
@@ -101,3 +103,33 @@ def test_two_runs_policy_files_keep_their_own_names():
                           Path("policies/rasls.pt")])
     assert names == {"a/policy": Path("runs/a/policy.pt"), "b/policy": Path("runs/b/policy.pt"),
                      "rasls": Path("policies/rasls.pt")}
+
+
+class _NotWeights:
+    """An arbitrary pickled object: a weights-only load must refuse it."""
+
+
+def test_a_policy_file_holding_pickled_objects_is_refused_by_name(tmp_path):
+    actor = make_actor(model_config("cpu"), 4, 20)
+    path = save_policy(tmp_path / "p.pt", actor, model_config("cpu"), 4, 20)
+    saved = torch.load(path, weights_only=True)
+    torch.save({**saved, "chain": _NotWeights()}, path)
+    with pytest.raises(ValueError, match=r"p\.pt: not a readable policy file.*[Ww]eights"):
+        load_policy(path)
+
+
+SHIPPED_POLICIES = sorted([*(ROOT / "policies").glob("*.pt"),
+                           *(ROOT / "docs" / "training").glob("*/policy.pt")])
+
+
+def test_the_shipped_policy_files_are_found():
+    assert len(SHIPPED_POLICIES) >= 4
+
+
+@pytest.mark.parametrize("path", SHIPPED_POLICIES, ids=lambda p: p.parent.name + "/" + p.name)
+def test_the_shipped_policy_files_load_weights_only(path):
+    torch.load(path, map_location="cpu", weights_only=True)
+    actor, meta = load_policy(path)
+    td = random_observation(200, meta["k"], meta["num_features"], batch_shape=(2,))
+    with torch.no_grad():
+        assert actor(td)["action"].shape == (2,)

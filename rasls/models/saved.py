@@ -6,6 +6,9 @@ the :class:`~rasls.models.ModelConfig` fields, the observation sizes, the transf
 same observations and the same SLAM back end) and the actor's ``state_dict``. Files written
 before ``world`` was recorded load with ``world == {}`` (the defaults: the oracle back end).
 Training writes one into every run folder (``rasls.train``); it is what users start from.
+
+Everything but the weights is plain data (dicts, lists, strings, numbers), so a file loads with
+``torch.load(weights_only=True)``: opening a policy file runs no pickled code.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ def load_policy(path: Path) -> tuple[ProbabilisticActor, dict[str, Any]]:
     ``chain``, ``world``); a file that is not a saved policy raises ``ValueError`` naming it."""
     path = Path(path)
     try:
-        saved = torch.load(path, map_location="cpu", weights_only=False)
+        saved = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # torch raises many types for a damaged file
         raise ValueError(f"{path}: not a readable policy file ({type(err).__name__}: {err})"
                          ) from err

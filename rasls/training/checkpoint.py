@@ -128,10 +128,11 @@ def latest_checkpoint(run_dir: Path) -> Path:
 
 
 def load_checkpoint(folder: Path) -> dict[str, Any]:
-    """``state.pt`` of a checkpoint folder, checked for its format."""
+    """``state.pt`` of a checkpoint folder, checked for its format (loaded weights-only: the
+    state is tensors and plain data)."""
     path = Path(folder) / STATE
     try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
+        state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # torch raises many types for a damaged file
         raise CheckpointError(f"{path}: not a readable checkpoint ({type(err).__name__}: "
                               f"{err})") from err
