@@ -66,7 +66,7 @@ from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.baselines.random_waypoint import RandomWaypointPlanner
 from rasls.cli import UsageError, parse_key_values
 from rasls.config import WorldConfig
-from rasls.env.chain import ChainConfig, transformed_env
+from rasls.env.chain import ChainConfig, transformed_env, viewpoint_graph
 from rasls.env.simulation import OfficeSimulation
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.scene import Scene
@@ -339,7 +339,7 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
     env_fn = functools.partial(rasls.make_env, scene, **dataclasses.asdict(config))
     env = env_fn()
     env.set_seed(seed)
-    graph = next(t for t in env.transform if isinstance(t, GraphAugmentation))
+    graph = viewpoint_graph(config, ChainConfig(), env.base_env.grid)
     num_features = env.observation_spec["node_features"].shape[-1]
     data = env.rollout(16, break_when_any_done=False).select(*transition_keys())
     env.close()

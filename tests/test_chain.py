@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import math
 
 import pytest
 import torch
@@ -10,8 +12,10 @@ from torchrl.envs import ParallelEnv, SerialEnv
 from torchrl.envs.utils import check_env_specs
 
 import rasls
-from rasls.config import ConfigError
-from rasls.env.chain import ChainConfig
+from rasls.config import ConfigError, WorldConfig
+from rasls.env import RASLSEnv
+from rasls.env.chain import ChainConfig, transformed_env
+from rasls.transforms.semantic import DEFAULT_PRIMES
 
 SHORT = {"episode": {"max_decision_steps": 3}}
 
@@ -86,3 +90,30 @@ def test_terms_start_afresh_after_an_automatic_reset():
                                rollout["next", "reward"][first])
     assert int(rollout["decision_step"][first]) == 0
     env.close()
+
+
+@pytest.mark.parametrize("semantics", [True, False])
+def test_node_features_keep_the_layout_shipped_policies_were_trained_on(semantics, sofa_room):
+    """``node_features`` = ``(x, y)`` over the map, utility / scale, visited, then (with
+    semantics) log(code) / log(2*3*5*7*11*13); zero for inactive nodes, recomputed here by hand
+    from the chain's other outputs on a 4 x 4 lattice."""
+    world = WorldConfig(mapping=dataclasses.replace(WorldConfig().mapping, map_size_m=(5.0, 4.0)))
+    chain = ChainConfig(lattice_rows=4, lattice_cols=4, neighbours=3, semantics=semantics)
+    env = transformed_env(RASLSEnv(sofa_room, world), chain)
+    env.set_seed(0)
+    try:
+        first = env.reset()
+        for td in (first, env.rand_step(first.clone())["next"]):
+            features, active = td["node_features"], td["node_mask"]
+            assert features.shape == (16, 5 if semantics else 4) and active.any()
+            col, row = torch.arange(16) % 4, torch.arange(16) // 4
+            expected = [(col + 0.5) / 4, (row + 0.5) / 4,
+                        td["node_utility"] / chain.utility_scale, td["node_visited"].float()]
+            if semantics:
+                code = td["node_codes"].double()
+                expected.append(torch.where(code > 0, code.clamp(min=1).log(), 0.0)
+                                / math.log(math.prod(DEFAULT_PRIMES)))
+            want = torch.stack(expected, dim=-1).float() * active[:, None]
+            torch.testing.assert_close(features, want)
+    finally:
+        env.close()

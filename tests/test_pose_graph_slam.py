@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import gtsam
 import numpy as np
 import pytest
 
@@ -418,10 +419,23 @@ def test_config_errors_name_the_field(values, message):
         from_mapping(WorldConfig, values)
 
 
-def test_robust_kernels_build(office, world):
+def test_loop_closures_get_the_configured_robust_kernel(office, world):
+    """Huber weighs a residual of ``r > k`` by ``k / r``, Cauchy by ``1 / (1 + (r / k)^2)``;
+    without a kernel the loop factors are plain Gaussians (every residual weighs 1)."""
     grid = map_grid_for(office, world)
+    k, residual = 1.345, 10.0
+    weights = {"huber": k / residual, "cauchy": 1.0 / (1.0 + (residual / k) ** 2)}
     for kernel in ("none", "huber", "cauchy"):
-        PoseGraphSlam(grid, world.mapping, pose_graph(loop_robust_kernel=kernel))
+        slam = PoseGraphSlam(grid, world.mapping,
+                             pose_graph(loop_robust_kernel=kernel, loop_robust_k=k))
+        noise = slam._loop_noise
+        if kernel == "none":
+            assert not isinstance(noise, gtsam.noiseModel.Robust)
+        else:
+            assert isinstance(noise, gtsam.noiseModel.Robust)
+            assert noise.robust().weight(residual) == pytest.approx(weights[kernel])
+            assert noise.robust().weight(0.5 * k) == pytest.approx(
+                1.0 if kernel == "huber" else 1.0 / (1.0 + 0.25))
 
 
 @pytest.mark.slow

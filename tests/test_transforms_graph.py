@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from tensordict import TensorDict
-from torchrl.envs import ActionMask, Compose, TransformedEnv
+from torchrl.envs import ActionMask, Compose, SerialEnv, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from rasls.config import EpisodeConfig, WorldConfig
@@ -123,7 +123,7 @@ def test_utility_counts_visible_frontier_cells_in_range():
     fy = (np.arange(60) + 0.5) * RES
     dist = np.hypot(2.925 - 2.5, fy - 1.5)
     assert float(g[K.NODE_UTILITY][5]) == int((dist <= 0.5).sum()) == 10
-    np.testing.assert_allclose(g[K.NODE_FEATURES][5].numpy(), [2.5 / 3, 1.5 / 3, 0.1, 0.0],
+    np.testing.assert_allclose(g[K.NODE_GRAPH_FEATURES][5].numpy(), [2.5 / 3, 1.5 / 3, 0.1, 0.0],
                                rtol=1e-6)
     # Below min_utility, and at a visited node, the utility is 0.
     high = GraphAugmentation(grid, lattice_shape=(3, 3), k=2, sensor_range_m=0.5, min_utility=11)
@@ -148,7 +148,7 @@ def test_visited_follows_a_straight_drive_and_reset_clears_it():
     expected = (np.linalg.norm(xy[:, None] - path[None], axis=-1).min(axis=1) <= 0.31)
     np.testing.assert_array_equal(g[K.NODE_VISITED].numpy(), expected)
     assert 5 <= expected.sum() < 40
-    np.testing.assert_array_equal(g[K.NODE_FEATURES][:, 3].numpy(), expected)
+    np.testing.assert_array_equal(g[K.NODE_GRAPH_FEATURES][:, 3].numpy(), expected)
     t.reset_state()
     g = t.graph_observation(belief, np.array([*b, 0.0]))
     expected = np.linalg.norm(xy - b, axis=1) <= 0.31
@@ -228,7 +228,7 @@ def test_action_mask_fallbacks():
     g = t.graph_observation(np.zeros(grid.shape, np.uint8), np.array([2.6, 0.4, 0.0]))
     assert not g[K.NODE_MASK].any() and int(g[K.CURRENT_NODE]) == 2
     assert g[K.ACTION_MASK].tolist() == [True, False, False]
-    assert not g[K.NODE_FEATURES].any() and not g[K.NODE_UTILITY].any()
+    assert not g[K.NODE_GRAPH_FEATURES].any() and not g[K.NODE_UTILITY].any()
 
 
 def test_bad_input_is_refused():
@@ -279,8 +279,8 @@ def test_in_a_transformed_environment(graph_env):
     first = data[0]
     target = first[K.NODE_XY][first[K.NEIGHBORS][int(first[K.CURRENT_NODE])][first["action"]]]
     nxt = data["next"][0]
-    if not bool(nxt["nav_failed"]):
-        assert torch.linalg.norm(nxt["pose"][:2] - target) < 0.3
+    assert not bool(nxt["nav_failed"])  # seeded: a neighbour in an empty room is reached
+    assert torch.linalg.norm(nxt["pose"][:2] - target) < 0.3
     assert data["next", K.NODE_VISITED][-1].sum() >= data[K.NODE_VISITED][0].sum()
     # Reset clears the visited set to the start's neighbourhood.
     td = env.reset()
@@ -289,7 +289,7 @@ def test_in_a_transformed_environment(graph_env):
 
 
 GRAPH_KEYS = (K.NODE_XY, K.NODE_MASK, K.NEIGHBORS, K.NEIGHBOR_MASK, K.NODE_UTILITY,
-              K.NODE_VISITED, K.CURRENT_NODE, K.ACTION_MASK, K.NODE_FEATURES)
+              K.NODE_VISITED, K.CURRENT_NODE, K.ACTION_MASK, K.NODE_GRAPH_FEATURES)
 
 
 def assert_same_graph(a: dict, b: dict, where: str = "") -> None:
@@ -395,3 +395,32 @@ def test_distance_to_polyline_matches_dense_sampling(points, path):
     assert np.all(dense <= d + step / 2 + 1e-9)
     vertex = np.linalg.norm(points[:, None] - path[None], axis=2).min(axis=1)
     assert np.all(d <= vertex + 1e-9)
+
+
+def test_keys_are_configurable():
+    grid, belief = l_room()
+    renamed = [("graph", str(key)) for key in GRAPH_KEYS]
+    t = GraphAugmentation(grid, lattice_shape=(8, 8), k=8, in_keys=["map", "where", "driven"],
+                          out_keys=renamed)
+    td = t._call(TensorDict({"map": torch.from_numpy(belief),
+                             "where": torch.tensor([0.5, 0.5, 0.0])}, []))
+    reference = GraphAugmentation(grid, lattice_shape=(8, 8), k=8).graph_observation(
+        belief, np.array([0.5, 0.5, 0.0]))
+    for key, new in zip(GRAPH_KEYS, renamed, strict=True):
+        assert torch.equal(td[new], reference[key]), key
+    assert not any(key in td for key in GRAPH_KEYS)
+    with pytest.raises(KeyError, match="'map'"):
+        t._call(TensorDict({"belief": torch.from_numpy(belief)}, []))
+    with pytest.raises(ValueError, match="out_keys must be 9 keys"):
+        GraphAugmentation(grid, out_keys=["a"])
+
+
+def test_a_batched_parent_is_refused_with_a_clear_error():
+    config = WorldConfig(mapping=dataclasses.replace(WorldConfig().mapping, map_size_m=(4.0, 3.0)))
+    scene = box_room(4.0, 3.0, start=(1.0, 1.0, 0.0))
+    batched = SerialEnv(2, lambda: RASLSEnv(scene, config))
+    try:
+        with pytest.raises(ValueError, match=r"cannot run on a batched environment.*SerialEnv"):
+            TransformedEnv(batched, GraphAugmentation(RASLSEnv(scene, config).grid))
+    finally:
+        batched.close(raise_if_closed=False)

@@ -18,7 +18,14 @@ from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from rasls.scene.model import SEMANTIC_CLASSES
-from rasls.transforms.keys import NODE_CODES, NODE_FEATURES, NODE_MASK, NODE_XY, SEMANTIC
+from rasls.transforms.keys import (
+    NODE_CODES,
+    NODE_FEATURES,
+    NODE_MASK,
+    NODE_SEMANTIC_FEATURE,
+    NODE_XY,
+    SEMANTIC,
+)
 from rasls.transforms.semantic import (
     DEFAULT_PRIMES,
     SemanticPrimeEncoding,
@@ -180,9 +187,11 @@ def test_transform_on_hand_built_lattice(normalization):
     codes = expected_codes()
     assert out[NODE_CODES].dtype == torch.int64
     assert out[NODE_CODES].tolist() == codes.tolist()
-    features = out[NODE_FEATURES]
-    assert features.shape == (16, 3) and features.dtype == torch.float32
-    assert (features[:, :2] == 1).all()
+    assert torch.equal(out[NODE_FEATURES], torch.ones(16, 2))  # another transform's key: kept
+    features = out[NODE_SEMANTIC_FEATURE]
+    assert features.shape == (16, 1) and features.dtype == torch.float32
+    assert torch.equal(make_transform(normalization=normalization)(out.clone())
+                       [NODE_SEMANTIC_FEATURE], features)  # applied twice: the same column
     if normalization == "scaled":
         want = codes / FULL
     elif normalization == "log":
@@ -190,8 +199,8 @@ def test_transform_on_hand_built_lattice(normalization):
     else:
         table = sorted(code_table().tolist())
         want = np.array([table.index(c) for c in codes]) / (2 ** C - 1)
-    np.testing.assert_allclose(features[:, 2].numpy(), want, rtol=1e-6)
-    assert ((features[:, 2] >= 0) & (features[:, 2] <= 1)).all()
+    np.testing.assert_allclose(features[:, 0].numpy(), want, rtol=1e-6)
+    assert ((features >= 0) & (features <= 1)).all()
 
 
 def test_transform_creates_features_and_masks_inactive_nodes():
@@ -202,7 +211,7 @@ def test_transform_creates_features_and_masks_inactive_nodes():
     want = expected_codes()
     want[7] = 0
     assert out[NODE_CODES].tolist() == want.tolist()
-    assert out[NODE_FEATURES].shape == (16, 1)
+    assert out[NODE_SEMANTIC_FEATURE].shape == (16, 1) and out[NODE_SEMANTIC_FEATURE][7] == 0
 
 
 def test_transform_refuses_unknown_class_bits_and_bad_config():
@@ -273,7 +282,7 @@ def test_transformed_env_specs_and_rollout():
     check_env_specs(env)
     spec = env.observation_spec
     assert spec[NODE_CODES].shape == (16,) and spec[NODE_CODES].dtype == torch.int64
-    assert spec[NODE_FEATURES].shape == (16, 1)
+    assert spec[NODE_SEMANTIC_FEATURE].shape == (16, 1)
     rollout = env.rollout(4)
     for t in range(4):
         assert rollout[NODE_CODES][t].tolist() == reference_codes(rollout[SEMANTIC][t])
@@ -289,7 +298,7 @@ def test_replay_buffer_sample():
     sample = rb.sample()
     assert sample[NODE_CODES].shape == (4, 16)
     assert sample["next", NODE_CODES].shape == (4, 16)
-    assert sample[NODE_FEATURES].shape == (4, 16, 1)
+    assert sample[NODE_SEMANTIC_FEATURE].shape == (4, 16, 1)
     for i in range(4):
         assert sample[NODE_CODES][i].tolist() == reference_codes(sample[SEMANTIC][i])
     assert NODE_CODES not in rb.storage[:]  # storage unchanged

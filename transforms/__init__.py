@@ -12,6 +12,7 @@ from .layout import DEFAULT_LAYOUT_PRIOR, LayoutMatchReward, layout_match_count
 from .penalties import CollisionPenalty, FrontierCountReward, TravelPenalty
 from .reward_term import RewardTermTransform
 from .semantic import DEFAULT_PRIMES, SemanticPrimeEncoding, prime_decode, prime_encode
+from .viewpoint_graph import GraphObservation, ViewpointGraph
 
 __all__ = [
     "DEFAULT_LAYOUT_PRIOR",
@@ -20,10 +21,12 @@ __all__ = [
     "DifferentialMapReward",
     "FrontierCountReward",
     "GraphAugmentation",
+    "GraphObservation",
     "LayoutMatchReward",
     "RewardTermTransform",
     "SemanticPrimeEncoding",
     "TravelPenalty",
+    "ViewpointGraph",
     "filter_new_area",
     "layout_match_count",
     "prime_decode",

@@ -19,12 +19,13 @@ from typing import Literal, TypeVar
 import numpy as np
 import torch
 from tensordict import TensorDictBase
-from torchrl.data import Bounded, TensorSpec, Unbounded
+from tensordict.utils import NestedKey
+from torchrl.data import Bounded, TensorSpec
 from torchrl.envs.transforms import Transform
 
 from rasls.config import is_finite_number, require
 
-from .keys import NODE_CODES, NODE_FEATURES, NODE_MASK, NODE_XY, SEMANTIC
+from .keys import NODE_CODES, NODE_MASK, NODE_SEMANTIC_FEATURE, NODE_XY, SEMANTIC
 
 DEFAULT_PRIMES: tuple[int, ...] = (2, 3, 5, 7, 11, 13)
 """The primes of the six classes of ``rasls.scene.model.SEMANTIC_CLASSES``, in that order."""
@@ -46,6 +47,11 @@ _ROUNDING_DECIMALS = 9
 lattice square that ends on a cell edge in exact arithmetic keeps that edge in floating point."""
 
 ArrayT = TypeVar("ArrayT", np.ndarray, torch.Tensor)
+
+SEMANTIC_IN_KEYS: tuple[NestedKey, ...] = (SEMANTIC, NODE_XY, NODE_MASK)
+"""Default ``in_keys`` of :class:`SemanticPrimeEncoding`."""
+SEMANTIC_OUT_KEYS: tuple[NestedKey, ...] = (NODE_CODES, NODE_SEMANTIC_FEATURE)
+"""Default ``out_keys`` of :class:`SemanticPrimeEncoding`."""
 
 
 # ---------------------------------------------------------------------------------- primes
@@ -241,13 +247,15 @@ def lattice_cell_index(node_xy: np.ndarray, map_shape: tuple[int, int],
 class SemanticPrimeEncoding(Transform):
     """Give each lattice node the prime code of the classes in the map cells it stands for.
 
-    Reads the semantic layer ``"semantic"`` (``uint8 [H, W]`` class bits, bit ``i`` = class
-    ``i``), the lattice positions ``"node_xy"`` (``float32 [N, 2]`` metres) and, when present, the
-    active-node mask ``"node_mask"``. A node's class bits are the OR of the bits of the map cells
-    whose centres lie in the square of side ``cell_size_m`` centred on it; inactive nodes get 0.
-    Writes ``"node_codes"`` (``int64 [N]``, the raw :func:`prime_encode` codes) and appends the
-    normalised code as the last column of ``"node_features"`` (``float32 [N, F] -> [N, F + 1]``;
-    created with one column when absent).
+    Reads ``in_keys`` = ``[semantic, node_xy, node_mask]``: the semantic layer (``uint8 [H, W]``
+    class bits, bit ``i`` = class ``i``), the lattice positions (``float32 [N, 2]`` metres) and,
+    when present, the active-node mask (``bool [N]``). A node's class bits are the OR of the bits
+    of the map cells whose centres lie in the square of side ``cell_size_m`` centred on it;
+    inactive nodes get 0. Writes ``out_keys`` = ``[node_codes, node_semantic_feature]``: the raw
+    :func:`prime_encode` codes (``int64 [N]``) and the normalised code as a one-column feature
+    (``float32 [N, 1]``, in ``[0, 1]``; left out with ``feature=False``). The transform writes
+    only its own keys, so it may run once or twice, before or after others, with the same
+    result; the chain concatenates the feature onto the graph's with ``CatTensors``.
 
     The map cells of every node are computed once per map shape and lattice, so each call is one
     gather and one ``np.bitwise_or.reduceat``. Leading batch dimensions are supported.
@@ -258,7 +266,10 @@ class SemanticPrimeEncoding(Transform):
         cell_size_m: side of the square a node stands for (the lattice spacing, for a tiling).
         primes: one distinct prime per class (default :data:`DEFAULT_PRIMES`).
         normalization: ``"scaled"``, ``"log"`` or ``"index"`` (see :data:`NORMALIZATIONS`).
-        append_feature: whether to append the feature column to ``"node_features"``.
+        feature: whether to write the normalised feature (the second of ``out_keys``).
+        in_keys: ``[semantic, node_xy, node_mask]`` (default :data:`SEMANTIC_IN_KEYS`).
+        out_keys: ``[node_codes, node_semantic_feature]``, or ``[node_codes]`` without the
+            feature (default :data:`SEMANTIC_OUT_KEYS`, cut to one key without it).
 
     Example:
         >>> from tensordict import TensorDict
@@ -267,14 +278,17 @@ class SemanticPrimeEncoding(Transform):
         >>> xy = torch.tensor([[0.5, 0.5], [1.5, 1.5]])
         >>> t = SemanticPrimeEncoding((0.0, 0.0), resolution_m=0.05, cell_size_m=1.0)
         >>> td = t(TensorDict({"semantic": semantic, "node_xy": xy}, []))
-        >>> td["node_codes"].tolist(), td["node_features"].shape
+        >>> td["node_codes"].tolist(), td["node_semantic_feature"].shape
         ([6, 0], torch.Size([2, 1]))
+        >>> torch.equal(t(td.clone())["node_semantic_feature"], td["node_semantic_feature"])
+        True
     """
 
     def __init__(self, origin_xy_m: tuple[float, float], resolution_m: float, cell_size_m: float,
                  primes: Sequence[int] = DEFAULT_PRIMES,
                  normalization: Normalization = DEFAULT_NORMALIZATION,
-                 append_feature: bool = True) -> None:
+                 feature: bool = True, *, in_keys: Sequence[NestedKey] | None = None,
+                 out_keys: Sequence[NestedKey] | None = None) -> None:
         owner = type(self).__name__
         require(len(origin_xy_m) == 2 and all(is_finite_number(float(v)) for v in origin_xy_m),
                 owner, "origin_xy_m", "must be two finite numbers (x0, y0)", origin_xy_m)
@@ -285,14 +299,21 @@ class SemanticPrimeEncoding(Transform):
         require(normalization in NORMALIZATIONS, owner, "normalization",
                 f"must be one of {NORMALIZATIONS}", normalization)
         self.primes = validate_primes(primes, owner)
-        in_keys = [SEMANTIC, NODE_XY]
-        out_keys = [NODE_CODES, NODE_FEATURES] if append_feature else [NODE_CODES]
+        in_keys = list(SEMANTIC_IN_KEYS if in_keys is None else in_keys)
+        wanted = 2 if feature else 1
+        out_keys = list(SEMANTIC_OUT_KEYS[:wanted] if out_keys is None else out_keys)
+        require(len(in_keys) == len(SEMANTIC_IN_KEYS), owner, "in_keys",
+                "must be [semantic, node_xy, node_mask]", in_keys)
+        require(len(out_keys) == wanted, owner, "out_keys",
+                "must be [node_codes, node_semantic_feature] (with feature=True) or "
+                "[node_codes] (without)", out_keys)
         super().__init__(in_keys=in_keys, out_keys=out_keys)
+        self.semantic_key, self.node_xy_key, self.node_mask_key = in_keys
         self.origin_xy_m = (float(origin_xy_m[0]), float(origin_xy_m[1]))
         self.resolution_m = float(resolution_m)
         self.cell_size_m = float(cell_size_m)
         self.normalization: Normalization = normalization
-        self.append_feature = append_feature
+        self.feature = bool(feature)
         self.num_classes = len(self.primes)
         self._codes_of_bits = code_table(self.primes)
         self._code_bound = math.prod(self.primes)
@@ -334,41 +355,42 @@ class SemanticPrimeEncoding(Transform):
         """int64 codes ``[..., N]`` of the nodes of lattice ``node_xy`` over ``semantic``."""
         sem = semantic.detach().cpu().numpy()
         if not np.issubdtype(sem.dtype, np.integer):
-            raise ValueError(f"{type(self).__name__}: '{SEMANTIC}' must hold integer class "
-                             f"bits, got dtype {sem.dtype}")
+            raise ValueError(f"{type(self).__name__}: {self.semantic_key!r} must hold integer "
+                             f"class bits, got dtype {sem.dtype}")
         xy = node_xy.detach().cpu().numpy()
         if xy.ndim < 2 or xy.shape[-1] != 2:
-            raise ValueError(f"{type(self).__name__}: '{NODE_XY}' must be [..., N, 2], got "
-                             f"shape {tuple(xy.shape)}")
+            raise ValueError(f"{type(self).__name__}: {self.node_xy_key!r} must be [..., N, 2], "
+                             f"got shape {tuple(xy.shape)}")
         bits = self.node_bits(sem, xy).astype(np.int64)
         if np.any(bits >> self.num_classes):
-            raise ValueError(f"{type(self).__name__}: '{SEMANTIC}' sets class bits beyond the "
-                             f"{self.num_classes} classes of primes {list(self.primes)}")
+            raise ValueError(f"{type(self).__name__}: {self.semantic_key!r} sets class bits "
+                             f"beyond the {self.num_classes} classes of primes {list(self.primes)}")
         codes = self._codes_of_bits[bits]
         if node_mask is not None:
             codes = np.where(node_mask.detach().cpu().numpy(), codes, 0)
         return torch.from_numpy(np.ascontiguousarray(codes)).to(node_xy.device)
 
     def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
-        mask = next_tensordict.get(NODE_MASK, None)
-        codes = self.encode(next_tensordict.get(SEMANTIC), next_tensordict.get(NODE_XY), mask)
-        next_tensordict.set(NODE_CODES, codes)
-        if self.append_feature:
+        for key in (self.semantic_key, self.node_xy_key):
+            if key not in next_tensordict.keys(True):
+                raise KeyError(f"{type(self).__name__}: the tensordict has no {key!r} entry")
+        mask = next_tensordict.get(self.node_mask_key, None)
+        codes = self.encode(next_tensordict.get(self.semantic_key),
+                            next_tensordict.get(self.node_xy_key), mask)
+        next_tensordict.set(self.out_keys[0], codes)
+        if self.feature:
             feature = torch.from_numpy(
                 normalize_codes(codes.cpu().numpy(), self.primes, self.normalization)
             ).to(codes.device).unsqueeze(-1)
-            features = next_tensordict.get(NODE_FEATURES, None)
-            if features is not None:
-                feature = torch.cat([features, feature.to(features.dtype)], dim=-1)
-            next_tensordict.set(NODE_FEATURES, feature)
+            next_tensordict.set(self.out_keys[1], feature)
         return next_tensordict
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         """Encode a stored transition (a replay-buffer sample): the root and its ``"next"``."""
-        if SEMANTIC in tensordict:
+        if self.semantic_key in tensordict.keys(True):
             self._call(tensordict)
         next_td = tensordict.get("next", None)
-        if next_td is not None and SEMANTIC in next_td:
+        if next_td is not None and self.semantic_key in next_td.keys(True):
             self._call(next_td)
         return tensordict
 
@@ -378,37 +400,26 @@ class SemanticPrimeEncoding(Transform):
 
     # ------------------------------------------------------------------ specs
     def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
-        if NODE_XY not in observation_spec.keys(True):
-            raise KeyError(f"{type(self).__name__} needs '{NODE_XY}' in the observation spec "
-                           "(put GraphAugmentation before it)")
-        xy_spec = observation_spec[NODE_XY]
+        if self.node_xy_key not in observation_spec.keys(True):
+            raise KeyError(f"{type(self).__name__} needs {self.node_xy_key!r} in the observation "
+                           "spec (put GraphAugmentation before it)")
+        xy_spec = observation_spec[self.node_xy_key]
         shape = xy_spec.shape[:-1]
         device = xy_spec.device
-        observation_spec[NODE_CODES] = Bounded(0, self._code_bound, shape=shape,
-                                               dtype=torch.int64, device=device)
-        if self.append_feature:
-            observation_spec[NODE_FEATURES] = self._features_spec(
-                observation_spec[NODE_FEATURES]
-                if NODE_FEATURES in observation_spec.keys(True) else None, shape, device)
+        observation_spec[self.out_keys[0]] = Bounded(0, self._code_bound, shape=shape,
+                                                     dtype=torch.int64, device=device)
+        if self.feature:
+            observation_spec[self.out_keys[1]] = Bounded(0.0, 1.0, shape=(*shape, 1),
+                                                         dtype=torch.float32, device=device)
         return observation_spec
-
-    @staticmethod
-    def _features_spec(old: TensorSpec | None, node_shape: torch.Size,
-                       device: torch.device | None) -> TensorSpec:
-        if old is None:
-            return Bounded(0.0, 1.0, shape=(*node_shape, 1), dtype=torch.float32, device=device)
-        shape = (*old.shape[:-1], old.shape[-1] + 1)
-        if isinstance(old, Bounded):
-            low = torch.cat([old.space.low, torch.zeros_like(old.space.low[..., :1])], dim=-1)
-            high = torch.cat([old.space.high, torch.ones_like(old.space.high[..., :1])], dim=-1)
-            return Bounded(low, high, shape=shape, dtype=old.dtype, device=old.device)
-        return Unbounded(shape=shape, dtype=old.dtype, device=old.device)
 
 
 __all__ = [
     "DEFAULT_NORMALIZATION",
     "DEFAULT_PRIMES",
     "NORMALIZATIONS",
+    "SEMANTIC_IN_KEYS",
+    "SEMANTIC_OUT_KEYS",
     "SemanticPrimeEncoding",
     "code_table",
     "lattice_cell_index",

@@ -1,8 +1,12 @@
 """The standard RASLS transform chain on the waypoint environment, configured by one dataclass.
 
-    GraphAugmentation -> SemanticPrimeEncoding -> ClearReward -> DifferentialMapReward
-    -> LayoutMatchReward -> TravelPenalty -> CollisionPenalty [-> FrontierCountReward]
-    -> ActionMask -> RewardSum
+    GraphAugmentation -> SemanticPrimeEncoding -> CatTensors(node_features) -> ClearReward
+    -> DifferentialMapReward -> LayoutMatchReward -> TravelPenalty -> CollisionPenalty
+    [-> FrontierCountReward] -> ActionMask -> RewardSum
+
+Each transform writes its own keys; ``CatTensors`` assembles the policy's ``node_features`` from
+the graph's four columns and, with semantics, the semantic column (``[N, 5]``; ``[N, 4]``
+without).
 
 An ablation switches a part off or zeroes its weight in :class:`ChainConfig`; no code changes.
 """
@@ -11,10 +15,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from torchrl.envs import ActionMask, Compose, RewardSum, TransformedEnv
+from torchrl.envs import ActionMask, CatTensors, Compose, RewardSum, TransformedEnv
 
-from rasls.config import require, require_int, require_non_negative, require_positive
+from rasls.config import (
+    WorldConfig,
+    require,
+    require_int,
+    require_non_negative,
+    require_positive,
+)
 from rasls.env.waypoint_env import RASLSEnv
+from rasls.mapping.grid import GridGeometry
 from rasls.transforms import (
     CollisionPenalty,
     DifferentialMapReward,
@@ -24,8 +35,10 @@ from rasls.transforms import (
     SemanticPrimeEncoding,
     TravelPenalty,
 )
+from rasls.transforms import keys as K
 from rasls.transforms.reward_term import ClearReward
 from rasls.transforms.semantic import NORMALIZATIONS
+from rasls.transforms.viewpoint_graph import ViewpointGraph
 
 
 @dataclass(frozen=True)
@@ -65,21 +78,41 @@ class ChainConfig:
                 self.semantic_normalization)
 
 
+def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object]:
+    """The viewpoint graph's parameters (lattice, ``k``, inflation, sensor range, scales) for
+    the robot, navigation and lidar of ``world`` and the graph settings of ``chain``."""
+    return {"lattice_shape": (chain.lattice_rows, chain.lattice_cols), "k": chain.neighbours,
+            "robot_radius_m": world.robot.radius_m,
+            "inflation_margin_m": world.navigation.inflation_margin_m,
+            "unknown_gap_cells": world.navigation.unknown_gap_cells,
+            "sensor_range_m": world.lidar.max_range_m, "utility_scale": chain.utility_scale,
+            "visited_radius_m": chain.visited_radius_m}
+
+
+def viewpoint_graph(world: WorldConfig, chain: ChainConfig,
+                    grid: GridGeometry | None = None) -> ViewpointGraph:
+    """The chain's viewpoint graph on ``grid``, by default a belief map of ``world``'s size and
+    resolution at the origin: what the replay buffer needs to rebuild neighbour lists, which
+    depend on the lattice, ``k`` and the map's size only, not on where the map lies."""
+    if grid is None:
+        size_x_m, size_y_m = world.mapping.map_size_m
+        grid = GridGeometry.from_bounds(((0.0, 0.0), (size_x_m, size_y_m)),
+                                        world.mapping.resolution_m)
+    return ViewpointGraph(grid, **graph_parameters(world, chain))
+
+
 def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:
     """The transform chain of :mod:`rasls.env.chain` for ``env`` (its grid and robot)."""
     grid = env.grid
-    world = env.world_config
-    lattice = (chain.lattice_rows, chain.lattice_cols)
-    parts = [GraphAugmentation(
-        grid, lattice, chain.neighbours, robot_radius_m=world.robot.radius_m,
-        inflation_margin_m=world.navigation.inflation_margin_m,
-        unknown_gap_cells=world.navigation.unknown_gap_cells,
-        sensor_range_m=world.lidar.max_range_m, utility_scale=chain.utility_scale,
-        visited_radius_m=chain.visited_radius_m)]
+    parts = [GraphAugmentation(grid, **graph_parameters(env.world_config, chain))]
+    features = [K.NODE_GRAPH_FEATURES]
     if chain.semantics:
         cell_m = min(grid.size_m[0] / chain.lattice_cols, grid.size_m[1] / chain.lattice_rows)
         parts.append(SemanticPrimeEncoding((grid.origin_x_m, grid.origin_y_m), grid.resolution_m,
                                            cell_m, normalization=chain.semantic_normalization))
+        features.append(K.NODE_SEMANTIC_FEATURE)
+    parts.append(CatTensors(in_keys=features, out_key=K.NODE_FEATURES, del_keys=False,
+                            sort=False))
     parts.append(ClearReward())
     if chain.map_reward_scale > 0:
         parts.append(DifferentialMapReward(grid.resolution_m, chain.map_reward_threshold,

@@ -44,6 +44,8 @@ from torchrl.record.loggers import CSVLogger, Logger
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 import rasls
+from rasls.config import from_mapping
+from rasls.env.chain import ChainConfig, viewpoint_graph
 from rasls.losses import SharedTrunkSACLoss
 from rasls.models import SharedActorCritic, model_config, probabilistic_actor, save_policy
 from rasls.scene.resolve import resolve_scenes
@@ -66,7 +68,6 @@ from rasls.training.replay import (
     transition_keys,
 )
 from rasls.training.run_files import HISTORY_FILE, POLICY_FILE
-from rasls.transforms import GraphAugmentation
 
 SEED_STRIDE = 1_000_000_000
 """Collector seeds are ``seed * SEED_STRIDE + frames`` (frames collected so far): a resumed run
@@ -264,8 +265,9 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
     success_coverage = settings.env.world_config().episode.success_coverage
     probe = make_env_factory(settings, settings.env.train_scenes)()
     num_features = probe.observation_spec["node_features"].shape[-1]
-    graph = next(t for t in probe.transform if isinstance(t, GraphAugmentation))
-    probe.close()  # the graph transform outlives it: the replay rebuilds neighbour lists with it
+    probe.close()
+    graph = viewpoint_graph(settings.env.world_config(),  # rebuilds the replay's neighbour lists
+                            from_mapping(ChainConfig, settings.env.chain))
     k = graph.k
     net = model_config(settings.model.preset)
     network = SharedActorCritic(net, num_features)

@@ -6,7 +6,7 @@ poses and logging entries are left out. Two entries are stored in a compact form
 :class:`GraphReplayCompression` and restored on sampling:
 
 - ``neighbors`` (``int64 [N, k]``, 144 KB at 900 nodes and k = 20) is not stored at all: it is a
-  function of the active-node mask and the lattice (:meth:`GraphAugmentation.neighbors_for`);
+  function of the active-node mask and the lattice (:meth:`ViewpointGraph.neighbors_for`);
 - ``neighbor_mask`` (``bool [N, k]``) is stored bit-packed (``uint8 [N * k / 8]``).
 
 At 900 nodes, k = 20 and five node features a transition then takes about 43 KB.
@@ -18,12 +18,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from torchrl.data import LazyTensorStorage, RandomSampler, TensorDictReplayBuffer
 from torchrl.envs.transforms import Transform
 
 from rasls.models import OBSERVATION_KEYS
-from rasls.transforms import GraphAugmentation
+from rasls.transforms import ViewpointGraph
 from rasls.transforms import keys as K
 
 STEP_KEYS = ("reward", "done", "terminated", "truncated")
@@ -45,12 +45,13 @@ class GraphReplayCompression(Transform):
     ``neighbor_mask`` bit-packed; applied to the root and to ``"next"``.
 
     Args:
-        graph: the :class:`GraphAugmentation` whose lattice produced the observations.
+        graph: the :class:`~rasls.transforms.ViewpointGraph` whose lattice produced the
+            observations (:func:`rasls.env.chain.viewpoint_graph` builds the chain's).
 
     Example:
         >>> from rasls.mapping.grid import GridGeometry
         >>> from tensordict import TensorDict
-        >>> graph = GraphAugmentation(GridGeometry(0.0, 0.0, 0.05, 60, 60), (4, 4), k=3)
+        >>> graph = ViewpointGraph(GridGeometry(0.0, 0.0, 0.05, 60, 60), (4, 4), k=3)
         >>> mask = torch.zeros(2, 16, dtype=torch.bool); mask[:, :6] = True
         >>> nb = torch.as_tensor(graph.neighbors_for(mask.numpy()))
         >>> td = TensorDict({"node_mask": mask, "neighbors": nb,
@@ -64,7 +65,7 @@ class GraphReplayCompression(Transform):
         (True, True)
     """
 
-    def __init__(self, graph: GraphAugmentation) -> None:
+    def __init__(self, graph: ViewpointGraph) -> None:
         super().__init__(in_keys=[], out_keys=[])
         self.graph = graph
 
@@ -96,7 +97,7 @@ class GraphReplayCompression(Transform):
     _call = forward
 
 
-def make_replay_buffer(graph: GraphAugmentation, capacity: int, batch_size: int
+def make_replay_buffer(graph: ViewpointGraph, capacity: int, batch_size: int
                        ) -> TensorDictReplayBuffer:
     """A uniform replay buffer of ``capacity`` compact graph transitions (prioritised replay's
     compiled kernel does not load with torch 2.13)."""
@@ -124,18 +125,22 @@ def save_replay(buffer: TensorDictReplayBuffer, path: Path) -> None:
     view's whole underlying storage: the clone makes the file grow with the fill, not the
     capacity."""
     stored = len(buffer)
-    data = buffer.storage[:stored].clone() if stored else None
+    data = buffer.storage[:stored].clone().to_dict() if stored else None  # plain: weights-only
     torch.save({"len": stored, "data": data, "writer": buffer.writer.state_dict()}, path)
 
 
 def load_replay(buffer: TensorDictReplayBuffer, path: Path) -> None:
     """Restore what :func:`save_replay` wrote into an empty buffer of the same capacity."""
-    saved = torch.load(path, map_location="cpu", weights_only=False)
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # torch raises many types for a damaged file
+        raise ValueError(f"{path}: not a readable replay file ({type(err).__name__}: {err})"
+                         ) from err
     stored = saved["len"]
     capacity = buffer.storage.max_size
     if stored > capacity:
         raise ValueError(f"{path}: {stored} stored transitions exceed the replay capacity "
                          f"{capacity}")
     if stored:
-        buffer.storage.set(torch.arange(stored), saved["data"])
+        buffer.storage.set(torch.arange(stored), TensorDict(saved["data"], batch_size=[stored]))
     buffer.writer.load_state_dict(saved["writer"])

@@ -30,11 +30,12 @@ from torchrl.envs.utils import step_mdp
 import rasls
 from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.config import WorldConfig
+from rasls.env.chain import ChainConfig, viewpoint_graph
 from rasls.losses import SharedTrunkSACLoss, make_masked_sac_loss
 from rasls.models import SharedActorCritic, make_actor, make_qvalue, model_config
 from rasls.scene import Scene
 from rasls.training.replay import make_replay_buffer, transition_keys
-from rasls.transforms import GraphAugmentation
+from rasls.transforms import ViewpointGraph
 
 __all__ = ["late_episode_transitions", "update_timings"]
 
@@ -43,13 +44,13 @@ TIMING_LEARNING_RATE = 1e-4
 
 
 def late_episode_transitions(scene: Scene, config: WorldConfig, seed: int,
-                             max_steps: int = 64) -> tuple[TensorDictBase, GraphAugmentation]:
+                             max_steps: int = 64) -> tuple[TensorDictBase, ViewpointGraph]:
     """The stored transitions (:func:`transition_keys`) of the second half of a
-    frontier-led episode of the standard environment on ``scene``, and its graph transform."""
+    frontier-led episode of the standard environment on ``scene``, and its viewpoint graph."""
     env = rasls.make_env(scene, **dataclasses.asdict(dataclasses.replace(
         config, episode=dataclasses.replace(config.episode, max_decision_steps=max_steps))))
     env.set_seed(seed)
-    graph = next(t for t in env.transform if isinstance(t, GraphAugmentation))
+    graph = viewpoint_graph(config, ChainConfig(), env.base_env.grid)
     planner = NearestFrontierPlanner(env.base_env.grid, navigation=config.navigation)
     td = env.reset()
     steps = []
@@ -80,7 +81,7 @@ def _update_fn(loss: torch.nn.Module, parameters: list[torch.nn.Parameter]
     return update
 
 
-def update_timings(transitions: TensorDictBase, graph: GraphAugmentation, preset: str,
+def update_timings(transitions: TensorDictBase, graph: ViewpointGraph, preset: str,
                    batch_size: int, repeats: int, first_design: bool = True,
                    seed: int = 0) -> dict[str, float]:
     """Median milliseconds per update and per sample of each design on the same batches.
