@@ -50,7 +50,7 @@ and camera at their configured rates during motion, all in one process on one th
   end (scan matching, iSAM2, loop closures), ``map_redraw_ms`` with 300 keyframes and
   ``slam_decision_step``: a decision step of the waypoint environment under the oracle and under
   ``pose_graph`` on the same waypoints, and their ratio (see
-  :mod:`rasls.mapping.slam_eval`);
+  :mod:`rasls.slam_bench`);
 - ``diffmap_reward_ms``: the differential-map filter (``filter_new_area``) on the beliefs before and
   after one decision step, cropped to 300 x 300 cells.
 """
@@ -70,7 +70,7 @@ from torchrl.envs.utils import step_mdp
 from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.baselines.random_waypoint import RandomWaypointPlanner
 from rasls.config import WorldConfig, require_int
-from rasls.env.chain import ChainConfig, transformed_env
+from rasls.env.chain import ChainConfig, transformed_env, viewpoint_graph
 from rasls.env.simulation import OfficeSimulation
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.scene import Scene
@@ -400,7 +400,7 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
     env_fn = functools.partial(rasls.make_env, scene, **dataclasses.asdict(config))
     env = env_fn()
     env.set_seed(seed)
-    graph = next(t for t in env.transform if isinstance(t, GraphAugmentation))
+    graph = viewpoint_graph(config, ChainConfig(), env.base_env.grid)
     num_features = env.observation_spec["node_features"].shape[-1]
     data = env.rollout(16, break_when_any_done=False).select(*transition_keys())
     env.close()
@@ -497,7 +497,7 @@ def main(args: BenchArgs) -> int:
         figures.update(reward_figures(env, args.seed, args.repeats))
         figures.update(scene_generation_figures(args.seed))
     if args.slam:
-        from rasls.mapping.slam_eval import decision_step_figures, slam_figures
+        from rasls.slam_bench import decision_step_figures, slam_figures
 
         figures.update(slam_figures(keyframes=300, seed=args.seed))
         figures["slam_decision_step"] = decision_step_figures(steps=8, seed=args.seed)

@@ -125,9 +125,9 @@ def main(args: EvaluateArgs) -> int:
     from rasls.evaluation.methods import resolve_checkpoints
     from rasls.evaluation.runner import EpisodeFailed, evaluate
     from rasls.evaluation.summary import table_markdown
-    from rasls.scene.loader import check_scene
     from rasls.scene.occupancy_image import IMAGE_SUFFIXES
     from rasls.scene.resolve import resolve_scenes
+    from rasls.scene.validation import check_scene
 
     try:
         if Path(args.scenes).suffix.lower() in IMAGE_SUFFIXES and not args.resolution:

@@ -108,8 +108,8 @@ def prepare(args: RenderArgs) -> Episode:
     from rasls.env.simulation import map_grid_for
     from rasls.evaluation.animation import check_animation_path
     from rasls.evaluation.methods import resolve_checkpoints
-    from rasls.scene.loader import check_scene
     from rasls.scene.resolve import resolve_scenes
+    from rasls.scene.validation import check_scene
 
     with _naming("out", args.out):
         out = check_animation_path(args.out)

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from rasls.config import MappingConfig, require, require_int
-from rasls.scene.loader import SceneError
 from rasls.scene.model import Scene
+from rasls.scene.validation import SceneError
 from rasls.structured import EXIT_USAGE, HELP_WORDS, UsageError, help_text, parse_command_line
 
 USAGE = """\
@@ -144,7 +144,7 @@ def _styles(args: StylesArgs) -> int:
 
 
 def _render(args: RenderArgs) -> int:
-    from rasls.scene.loader import load_scene
+    from rasls.scene.formats import load_scene
     from rasls.scene.render import render_scene  # matplotlib loads only when drawing
 
     path = render_scene(load_scene(args.scene), args.out, resolution_m=args.resolution_m)
@@ -153,7 +153,7 @@ def _render(args: RenderArgs) -> int:
 
 
 def _validate(args: ValidateArgs) -> int:
-    from rasls.scene.loader import load_scene
+    from rasls.scene.formats import load_scene
 
     scene = load_scene(args.scene)
     print(f"OK {args.scene}: {summary(scene)}")

@@ -16,7 +16,6 @@ import rasls
 from rasls.config import ConfigError, WorldConfig
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.scene.embedded import load_embedded
-from rasls.scene.loader import check_scene
 from rasls.scene.model import Scene
 from rasls.scene.procedural import (
     LAYOUT_NAMES,
@@ -40,6 +39,7 @@ from rasls.scene.raster import (
     swept_area,
 )
 from rasls.scene.source import SceneList, SceneSource
+from rasls.scene.validation import check_scene
 from rasls.structured import build
 from rasls.training.config import EnvSection, settings_from
 

@@ -57,7 +57,7 @@ def test_the_recorder_keeps_graph_choice_and_growing_belief(room_scene):
     from rasls.config import WorldConfig
     from rasls.evaluation.methods import Method
     from rasls.mapping.cells import UNKNOWN
-    from rasls.scene.loader import load_scene
+    from rasls.scene.formats import load_scene
 
     record, episode = animation.record_episode(Method("random"), load_scene(room_scene),
                                                WorldConfig(), seed=0)

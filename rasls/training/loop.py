@@ -43,6 +43,7 @@ from torchrl.record.loggers import CSVLogger, Logger
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 import rasls
+from rasls.env.chain import viewpoint_graph
 from rasls.losses import SharedTrunkSACLoss
 from rasls.models import SharedActorCritic, model_config, probabilistic_actor, save_policy
 from rasls.scene.resolve import resolve_scenes
@@ -66,7 +67,6 @@ from rasls.training.replay import (
 )
 from rasls.training.run_files import HISTORY_FILE, POLICY_FILE
 from rasls.training.start_method import using_start_method
-from rasls.transforms import GraphAugmentation
 
 SEED_STRIDE = 1_000_000_000
 """Collector seeds are ``seed * SEED_STRIDE + frames`` (frames collected so far): a resumed run
@@ -265,8 +265,8 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
     success_coverage = settings.env.world.episode.success_coverage
     probe = make_env_factory(settings, settings.env.train_scenes)()
     num_features = probe.observation_spec["node_features"].shape[-1]
-    graph = next(t for t in probe.transform if isinstance(t, GraphAugmentation))
-    probe.close()  # the graph transform outlives it: the replay rebuilds neighbour lists with it
+    probe.close()
+    graph = viewpoint_graph(settings.env.world, settings.env.chain)  # the replay's neighbours
     k = graph.k
     net = model_config(settings.model.preset)
     network = SharedActorCritic(net, num_features)
