@@ -524,6 +524,49 @@ class WorldConfig:
     slam: SlamConfig = field(default_factory=SlamConfig)
 
 
+SEMANTIC_NORMALIZATIONS: tuple[str, ...] = ("scaled", "log", "index")
+"""Values of :attr:`ChainConfig.semantic_normalization` (see
+:data:`rasls.transforms.semantic.NORMALIZATIONS`)."""
+
+
+@dataclass
+class ChainConfig:
+    """The standard transform chain (:mod:`rasls.env.chain`): the graph, the semantic code and
+    the reward terms (paper defaults)."""
+
+    lattice_rows: int = 30
+    lattice_cols: int = 30
+    neighbours: int = 20
+    utility_scale: float = 100.0
+    """Frontier cells that make a node's utility feature 1."""
+    visited_radius_m: float = 0.5
+    semantics: bool = True
+    """The semantic code column and the layout-match reward (off: the paper's ablation)."""
+    semantic_normalization: str = "log"
+    map_reward_scale: float = 1.0
+    """``r_p`` per square metre of reliable new area (0 drops the term)."""
+    map_reward_threshold: float = 0.18
+    map_reward_open_kernel: int = 3
+    layout_alpha: float = 1.0
+    layout_depth: int = 3
+    travel_scale: float = 0.01
+    """``r_a`` per metre of the episode's cumulative path (the paper leaves the scale open)."""
+    collision_penalty: float = -20.0
+    frontier_reward_scale: float = 0.0
+    """The ARiADNE-style reward per removed frontier cell (0: not in the chain)."""
+
+    def __post_init__(self) -> None:
+        for name, least in (("lattice_rows", 2), ("lattice_cols", 2), ("neighbours", 1),
+                            ("layout_depth", 0), ("map_reward_open_kernel", 0)):
+            require_int(self, least, name)
+        require_positive(self, "utility_scale", "visited_radius_m")
+        require_non_negative(self, "map_reward_scale", "travel_scale", "frontier_reward_scale",
+                             "map_reward_threshold")
+        require(self.semantic_normalization in SEMANTIC_NORMALIZATIONS, "ChainConfig",
+                "semantic_normalization", f"must be one of {SEMANTIC_NORMALIZATIONS}",
+                self.semantic_normalization)
+
+
 def from_mapping(cls: type[T], values: Mapping[str, Any] | None, where: str = "") -> T:
     """Config ``cls`` from a (possibly nested, partial) mapping of its fields; see
     :func:`rasls.structured.build`.

@@ -31,7 +31,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import hydra
 import yaml
@@ -41,9 +41,11 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from rasls.config import ConfigError
-from rasls.training.checkpoint import CheckpointError, Counters
 from rasls.training.config import TrainSettings, register_schema, settings_from
 from rasls.training.run_files import CONFIG_FILE, RESUMES_FILE
+
+if TYPE_CHECKING:
+    from rasls.training.checkpoint import Counters
 
 RUN_STAMP = "%Y%m%d-%H%M%S"
 """``time.strftime`` format of a new run folder's name."""
@@ -134,6 +136,8 @@ def run(config: dict[str, Any], run_dir: Path, overrides: Sequence[str] = ()
     """Train with the resolved ``config`` into ``run_dir`` (created once the config is valid);
     returns the run's summary. With ``resume``, ``overrides`` (the command line's) are checked
     against the saved config (:func:`resume_config`)."""
+    from rasls.training.checkpoint import CheckpointError
+
     on_resume = None
     if config.get("resume"):
         resume_dir = Path(config["resume"])
@@ -187,6 +191,8 @@ _task_started = False
 def _hydra_main(cfg: DictConfig) -> None:
     global _task_started
     _task_started = True
+    from rasls.training.checkpoint import CheckpointError
+
     config = OmegaConf.to_container(cfg, resolve=True)
     assert isinstance(config, dict)
     try:

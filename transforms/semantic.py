@@ -23,7 +23,7 @@ from tensordict.utils import NestedKey
 from torchrl.data import Bounded, TensorSpec
 from torchrl.envs.transforms import Transform
 
-from rasls.config import is_finite_number, require
+from rasls.config import SEMANTIC_NORMALIZATIONS, is_finite_number, require
 
 from .keys import NODE_CODES, NODE_MASK, NODE_SEMANTIC_FEATURE, NODE_XY, SEMANTIC
 
@@ -31,7 +31,7 @@ DEFAULT_PRIMES: tuple[int, ...] = (2, 3, 5, 7, 11, 13)
 """The primes of the six classes of ``rasls.scene.model.SEMANTIC_CLASSES``, in that order."""
 
 Normalization = Literal["scaled", "log", "index"]
-NORMALIZATIONS: tuple[str, ...] = ("scaled", "log", "index")
+NORMALIZATIONS: tuple[str, ...] = SEMANTIC_NORMALIZATIONS
 """How :class:`SemanticPrimeEncoding` turns a code into a feature in ``[0, 1]``:
 
 - ``"scaled"``: ``code / prod(primes)`` (the paper's raw code, rescaled; single classes land

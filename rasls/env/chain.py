@@ -8,22 +8,15 @@ Each transform writes its own keys; ``CatTensors`` assembles the policy's ``node
 the graph's four columns and, with semantics, the semantic column (``[N, 5]``; ``[N, 4]``
 without).
 
-An ablation switches a part off or zeroes its weight in :class:`ChainConfig`; no code changes.
+An ablation switches a part off or zeroes its weight in :class:`~rasls.config.ChainConfig`
+(defined with the world's configuration, importable from here too); no code changes.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from torchrl.envs import ActionMask, CatTensors, Compose, RewardSum, TransformedEnv
 
-from rasls.config import (
-    WorldConfig,
-    require,
-    require_int,
-    require_non_negative,
-    require_positive,
-)
+from rasls.config import ChainConfig, WorldConfig
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.mapping.grid import GridGeometry
 from rasls.transforms import (
@@ -37,45 +30,7 @@ from rasls.transforms import (
 )
 from rasls.transforms import keys as K
 from rasls.transforms.reward_term import ClearReward
-from rasls.transforms.semantic import NORMALIZATIONS
 from rasls.transforms.viewpoint_graph import ViewpointGraph
-
-
-@dataclass
-class ChainConfig:
-    """The graph, the semantic code and the reward terms (paper defaults)."""
-
-    lattice_rows: int = 30
-    lattice_cols: int = 30
-    neighbours: int = 20
-    utility_scale: float = 100.0
-    """Frontier cells that make a node's utility feature 1."""
-    visited_radius_m: float = 0.5
-    semantics: bool = True
-    """The semantic code column and the layout-match reward (off: the paper's ablation)."""
-    semantic_normalization: str = "log"
-    map_reward_scale: float = 1.0
-    """``r_p`` per square metre of reliable new area (0 drops the term)."""
-    map_reward_threshold: float = 0.18
-    map_reward_open_kernel: int = 3
-    layout_alpha: float = 1.0
-    layout_depth: int = 3
-    travel_scale: float = 0.01
-    """``r_a`` per metre of the episode's cumulative path (the paper leaves the scale open)."""
-    collision_penalty: float = -20.0
-    frontier_reward_scale: float = 0.0
-    """The ARiADNE-style reward per removed frontier cell (0: not in the chain)."""
-
-    def __post_init__(self) -> None:
-        for name, least in (("lattice_rows", 2), ("lattice_cols", 2), ("neighbours", 1),
-                            ("layout_depth", 0), ("map_reward_open_kernel", 0)):
-            require_int(self, least, name)
-        require_positive(self, "utility_scale", "visited_radius_m")
-        require_non_negative(self, "map_reward_scale", "travel_scale", "frontier_reward_scale",
-                             "map_reward_threshold")
-        require(self.semantic_normalization in NORMALIZATIONS, "ChainConfig",
-                "semantic_normalization", f"must be one of {NORMALIZATIONS}",
-                self.semantic_normalization)
 
 
 def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object]:

@@ -14,26 +14,52 @@ Example:
     (torch.Size([4]), torch.Size([4, 20]))
 """
 
-from rasls.models.attention import (
-    GraphBackbone,
-    PointerActorNet,
-    QValueNet,
-    SharedActorCritic,
-    TwinQHeads,
-)
-from rasls.models.config import PRESETS, ModelConfig, model_config
-from rasls.models.observations import NETWORK_KEYS, OBSERVATION_KEYS, random_observation
-from rasls.models.policy import (
-    NEG_INF,
-    GreedyPolicy,
-    export_greedy_policy,
-    make_actor,
-    make_greedy_policy,
-    make_qvalue,
-    probabilistic_actor,
-)
-from rasls.models.saved import load_policy, save_policy
-from rasls.models.timing import policy_forward_ms
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rasls.models.attention import (
+        GraphBackbone,
+        PointerActorNet,
+        QValueNet,
+        SharedActorCritic,
+        TwinQHeads,
+    )
+    from rasls.models.config import PRESETS, ModelConfig, model_config
+    from rasls.models.observations import NETWORK_KEYS, OBSERVATION_KEYS, random_observation
+    from rasls.models.policy import (
+        NEG_INF,
+        GreedyPolicy,
+        export_greedy_policy,
+        make_actor,
+        make_greedy_policy,
+        make_qvalue,
+        probabilistic_actor,
+    )
+    from rasls.models.saved import load_policy, save_policy
+    from rasls.models.timing import policy_forward_ms
+
+_HOMES = {
+    "rasls.models.attention": ("GraphBackbone", "PointerActorNet", "QValueNet",
+                               "SharedActorCritic", "TwinQHeads"),
+    "rasls.models.config": ("PRESETS", "ModelConfig", "model_config"),
+    "rasls.models.observations": ("NETWORK_KEYS", "OBSERVATION_KEYS", "random_observation"),
+    "rasls.models.policy": ("NEG_INF", "GreedyPolicy", "export_greedy_policy", "make_actor",
+                            "make_greedy_policy", "make_qvalue", "probabilistic_actor"),
+    "rasls.models.saved": ("load_policy", "save_policy"),
+    "rasls.models.timing": ("policy_forward_ms",),
+}
+"""Where each public name lives. The networks load torch, so the package imports a module on
+the first use of one of its names: reading a model preset (``rasls.models.config``) costs
+nothing."""
+_HOME_OF = {name: module for module, names in _HOMES.items() for name in names}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOME_OF:
+        return getattr(importlib.import_module(_HOME_OF[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "NEG_INF",

@@ -12,11 +12,10 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
-
-import torch
+from typing import TYPE_CHECKING, Any
 
 from rasls.config import (
+    ChainConfig,
     ConfigError,
     WorldConfig,
     is_finite_number,
@@ -24,8 +23,10 @@ from rasls.config import (
     require_int,
     require_positive,
 )
-from rasls.env.chain import ChainConfig
 from rasls.scene.procedural import ProceduralConfig
+
+if TYPE_CHECKING:
+    import torch
 
 
 @dataclass
@@ -50,7 +51,7 @@ class ModelSection:
     preset: str = "cpu"
 
     def __post_init__(self) -> None:
-        from rasls.models import PRESETS
+        from rasls.models.config import PRESETS
 
         require(self.preset in PRESETS, "model", "preset", f"must be one of {sorted(PRESETS)}",
                 self.preset)
@@ -162,6 +163,8 @@ DEVICE = re.compile(r"cpu|auto|cuda(:\d+)?")
 
 def resolve_device(name: str) -> torch.device:
     """The torch device of a ``device`` setting: ``auto`` takes the GPU when there is one."""
+    import torch
+
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     return torch.device(name)
