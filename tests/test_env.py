@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
 
 import gymnasium as gym
 import numpy as np
@@ -11,11 +13,13 @@ import torch
 from conftest import box_room
 from gymnasium.utils.env_checker import check_env
 from tensordict import TensorDict
+from torchrl.data import Unbounded
 from torchrl.envs.utils import check_env_specs
 
 from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.config import ConfigError, EpisodeConfig, LidarConfig, WorldConfig, from_mapping
-from rasls.env import GYM_ID, RASLSEnv
+from rasls.env import RASLSEnv
+from rasls.env.gym import GYM_ID, OfficeGymEnv, spec_to_space
 from rasls.mapping import FREE, OCCUPIED, UNKNOWN
 from rasls.navigation.navigator import NavigationStatus
 from rasls.scene.embedded import load_embedded
@@ -187,10 +191,71 @@ def test_gymnasium_registration_passes_the_checker():
     check_env(env, skip_render_check=True)
     obs, info = env.reset(seed=0)
     assert obs["belief"].dtype == np.uint8 and info["scene"] == "office_val_00"
+    assert env.observation_space["belief"].dtype == np.uint8
+    assert env.observation_space["decision_step"] == gym.spaces.Discrete(4)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     assert isinstance(reward, float) and isinstance(terminated, bool)
     assert isinstance(truncated, bool) and set(obs) == set(env.observation_space.spaces)
+    assert obs in env.observation_space and obs["decision_step"] == 1
     env.close()
+    assert env.env.sim is None  # the pybullet world is closed with the Gymnasium env
+
+
+def test_gymnasium_reset_seed_reproduces_the_episode(room_env):
+    env = OfficeGymEnv(room_env.scene, small_config(max_decision_steps=4))
+    action = np.array([3.0, 1.0], dtype=np.float32)
+    try:
+        first = [env.reset(seed=3)[0], env.step(action)[0]]
+        again = [env.reset(seed=3)[0], env.step(action)[0]]
+    finally:
+        env.close()
+    for a, b in zip(first, again, strict=True):
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_gymnasium_id_registers_on_importing_the_gym_module_only():
+    """``import rasls.env`` leaves Gymnasium unimported; ``module:id`` in ``gym.make`` works."""
+    probe = ("import sys, rasls.env\n"
+             "assert 'gymnasium' not in sys.modules, 'rasls.env imported gymnasium'\n"
+             "import gymnasium as gym\n"
+             "assert 'rasls/Office-v0' not in gym.registry\n"
+             "env = gym.make('rasls.env.gym:rasls/Office-v0', scenes='val')\n"
+             "env.close()\n")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          check=False)
+    assert done.returncode == 0, done.stderr
+
+
+def test_a_spec_without_a_gymnasium_space_is_refused_by_name():
+    with pytest.raises(TypeError,
+                       match=r"no Gymnasium space for 'counts', a .* dtype torch\.int64"):
+        spec_to_space("counts", Unbounded(shape=(3,), dtype=torch.int64))
+
+
+def test_torchrl_register_gym_does_not_fit(room_env):
+    """TorchRL's own registration, checked for what :mod:`rasls.env.gym` says it lacks: when
+    this fails, ``EnvBase.register_gym`` may replace the hand-written wrapper."""
+    gym_id = "rasls/TorchRLRegisterGymProbe-v0"
+    scene, config = room_env.scene, small_config(max_decision_steps=4)
+    RASLSEnv.register_gym(gym_id, entry_point=lambda: RASLSEnv(scene, config), to_numpy=True)
+    try:
+        env = gym.make(gym_id, disable_env_checker=True).unwrapped
+        obs, _ = env.reset(seed=0)
+        assert env.observation_space["belief"].dtype == np.float32  # the map is uint8
+        assert obs["belief"].dtype == np.uint8
+        assert env.observation_space["collision"] == gym.spaces.Discrete(2)
+        assert obs["collision"].shape == (1,)
+        assert obs not in env.observation_space
+        _, reward, terminated, truncated, _ = env.step(np.array([3.0, 1.0], np.float32))
+        assert reward.shape == terminated.shape == truncated.shape == (1,)
+        with pytest.raises(AssertionError, match="not within the observation space"):
+            check_env(env, skip_render_check=True)
+        env.close()
+        assert env.torchrl_env.sim is not None  # close() left the pybullet world open
+        env.torchrl_env.close()
+    finally:
+        del gym.registry[gym_id]
 
 
 def test_frontier_baseline_explores_a_small_validation_scene():

@@ -1,12 +1,10 @@
-"""The waypoint environment (TorchRL and Gymnasium) and its simulation."""
+"""The waypoint environment and its simulation.
 
-import gymnasium as _gym
+:class:`RASLSEnv` is the TorchRL environment; its Gymnasium registration, ``rasls/Office-v0``,
+lives in :mod:`rasls.env.gym` and is made by importing that module, so that importing this
+package does not import Gymnasium.
+"""
 
 from rasls.env.waypoint_env import RASLSEnv
 
-GYM_ID = "rasls/Office-v0"
-
-if GYM_ID not in _gym.registry:
-    _gym.register(id=GYM_ID, entry_point="rasls.env.gym:OfficeGymEnv")
-
-__all__ = ["GYM_ID", "RASLSEnv"]
+__all__ = ["RASLSEnv"]
