@@ -11,7 +11,7 @@ if TYPE_CHECKING:
 
 
 def make_env(scene: Any = "train", chain: Any = None, procedural: Any = None,
-             **config: Any) -> TransformedEnv:
+             seed: int | None = None, **config: Any) -> TransformedEnv:
     """The environment as training uses it: the waypoint environment on ``scene`` with nested
     :class:`rasls.config.WorldConfig` overrides, wrapped in the standard transform chain
     (:mod:`rasls.env.chain`; ``chain`` is a :class:`rasls.env.chain.ChainConfig` or a mapping of
@@ -22,6 +22,10 @@ def make_env(scene: Any = "train", chain: Any = None, procedural: Any = None,
     :class:`rasls.scene.procedural.ProceduralConfig` or a mapping of its fields, says), a scene
     file, a folder of scene files, a :class:`rasls.scene.Scene` or a list of these (see
     :func:`rasls.scene.resolve.resolve_scenes`).
+
+    ``seed`` seeds the environment as ``env.set_seed(seed)`` does (the transforms draw no random
+    numbers): two environments made with the same seed run the same episodes under the same
+    actions, and for ``"procedural"`` draw the same offices. ``None`` leaves it unseeded.
 
     Example:
         >>> env = make_env("val", chain={"semantics": False}, lidar={"max_range_m": 5.0})
@@ -40,5 +44,5 @@ def make_env(scene: Any = "train", chain: Any = None, procedural: Any = None,
     if isinstance(scenes, ProceduralScenes):  # offices sized for the map, passable for the robot
         scenes.config.check_map(world.mapping.map_size_m, "procedural")
         scenes = ProceduralScenes(scenes.config, robot_radius_m=world.robot.radius_m)
-    env = RASLSEnv(scenes, world)
+    env = RASLSEnv(scenes, world, seed=seed)
     return transformed_env(env, chain_config)

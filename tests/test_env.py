@@ -125,6 +125,52 @@ def test_same_seed_same_trajectory():
     assert not torch.equal(a["next", "belief"], c["next", "belief"])  # other lidar noise
 
 
+WAYPOINTS = ((3.0, 1.0), (3.0, 3.0), (1.5, 3.5))
+"""Free waypoints of the room fixture, driven in turn by the seeding tests."""
+
+
+def seeded_run(seed: int | None) -> list[TensorDict]:
+    """The first observation and the steps to :data:`WAYPOINTS` of a room environment built
+    with ``seed``, with lidar noise large enough to show in the map."""
+    config = dataclasses.replace(small_config(max_decision_steps=len(WAYPOINTS)),
+                                 lidar=LidarConfig(range_noise_std_m=0.05))
+    env = RASLSEnv(box_room(6.0, 5.0, start=(1.0, 1.0, 0.0)), config, seed=seed)
+    try:
+        return [env.reset(), *(step(env, xy) for xy in WAYPOINTS)]
+    finally:
+        env.close()
+
+
+def test_the_seed_argument_reproduces_the_first_observation_and_the_rollout():
+    a, b, c = seeded_run(7), seeded_run(7), seeded_run(8)
+    for i, (x, y) in enumerate(zip(a, b, strict=True)):
+        for key in x.keys():  # noqa: SIM118 (a TensorDict)
+            assert torch.equal(x[key], y[key]), f"step {i}: {key!r} differs under one seed"
+    assert torch.equal(a[0]["pose"], c[0]["pose"])  # the start pose is the scene's, unseeded
+    assert not torch.equal(a[0]["belief"], c[0]["belief"])  # other lidar noise from the start
+    assert not torch.equal(a[-1]["belief"], c[-1]["belief"])
+
+
+def test_the_seed_argument_seeds_as_set_seed_does(room_env):
+    room_env.set_seed(7)
+    set_seed = [room_env.reset(), *(step(room_env, xy) for xy in WAYPOINTS[:1])]
+    env = RASLSEnv(room_env.scene, room_env.world_config, seed=7)
+    try:
+        argument = [env.reset(), *(step(env, xy) for xy in WAYPOINTS[:1])]
+    finally:
+        env.close()
+    for x, y in zip(set_seed, argument, strict=True):
+        assert all(torch.equal(x[key], y[key]) for key in x.keys())  # noqa: SIM118
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, "0", True])
+def test_a_bad_seed_is_refused_by_name(room_env, seed):
+    with pytest.raises(ValueError, match=r"seed must be a non-negative integer or None, got "):
+        RASLSEnv(room_env.scene, room_env.world_config, seed=seed)
+    with pytest.raises(ValueError, match=r"seed must be a non-negative integer"):
+        room_env.reset(seed=seed)
+
+
 def test_scenes_rotate_every_few_episodes_and_reseeding_restarts_the_rotation():
     scenes = load_embedded("val")[:2]
     env = RASLSEnv(scenes, WorldConfig(episode=EpisodeConfig(episodes_per_scene=2)))

@@ -154,6 +154,22 @@ def test_the_environment_draws_a_new_office_every_episode() -> None:
     env.close()
 
 
+def test_make_env_seed_draws_the_same_offices_and_first_observations() -> None:
+    def first(seed: int) -> tuple[tuple, dict[str, np.ndarray]]:
+        env = rasls.make_env("procedural", seed=seed, chain={"semantics": False},
+                             procedural={"layouts": ["crowded"], "size_m": [6.0, 6.5]})
+        try:
+            td = env.reset()
+            return geometry(env.base_env.scene), {k: td[k].numpy() for k in ("belief", "pose")}
+        finally:
+            env.close()
+
+    (office_a, obs_a), (office_b, obs_b), (office_c, _) = first(5), first(5), first(6)
+    assert office_a == office_b and office_a != office_c
+    for key, value in obs_a.items():
+        np.testing.assert_array_equal(value, obs_b[key], err_msg=key)
+
+
 def test_make_env_takes_procedural_with_its_config() -> None:
     env = rasls.make_env("procedural", chain={"semantics": False},
                          procedural={"layouts": ["crowded"], "size_m": [6.0, 6.5]})

@@ -32,17 +32,18 @@ from rasls.sim.detector import Detector
 class RASLSEnv(EnvBase):
     """A robot exploring an unknown office, one waypoint at a time (TorchRL ``EnvBase``).
 
+    ## Description
     Each step plans an A* path on the robot's inflated belief map to the waypoint and follows it
     with the kinematic robot, scanning with the lidar and detecting objects with the depth camera on
     the way, until it arrives or the navigation fails. The environment knows nothing of graphs:
     graph observations, semantic codes and the paper's reward terms are TorchRL transforms.
 
-    ## Action space
+    ## Action Space
     ``action``: ``float32 [2]``, the waypoint ``(x, y)`` in metres, bounded by the map. A waypoint
     inside an obstacle is moved to the nearest free cell within ``navigation.goal_snap_radius_m``;
     one outside the scene, unreachable, or in an obstacle fails the step's navigation.
 
-    ## Observation space
+    ## Observation Space
     - ``belief``: ``uint8 [H, W]`` trinary map (``rasls.mapping.UNKNOWN / FREE / OCCUPIED``) at
       ``mapping.resolution_m``; row = y, column = x from the scene's minimum corner.
     - ``semantic``: ``uint8 [H, W]`` per-cell class bits (bit i = ``SEMANTIC_CLASSES[i]`` detected
@@ -63,25 +64,47 @@ class RASLSEnv(EnvBase):
     metres (the raw, unfiltered map gain; negative when cells turn from free to occupied). The
     paper's reward terms are transforms (``rasls.transforms``) that write their own keys.
 
-    ## Episode end
+    ## Starting State
+    The robot stands at the episode scene's ``robot_start`` pose ``(x, y, yaw)``, exactly (the
+    start is not randomised), and the SLAM pose estimate starts there too. The belief and semantic
+    maps start empty (all ``UNKNOWN``, no class bits) and then hold only the first lidar scan and
+    the first camera frame taken from the start pose. Travel, time and ``decision_step`` are 0,
+    ``nav_status`` is ``REACHED`` with ``collision`` and ``nav_failed`` false, ``path_xy`` repeats
+    the start pose, and ``coverage`` is what the first scan saw. The randomness of an episode is
+    the lidar's range noise, the detector's noise and the odometry drift (from the environment's
+    generator, one set of streams per reset) and, for a procedural source, the office itself.
+
+    ## Episode End
     - ``terminated`` on success (coverage ≥ ``episode.success_coverage``) or on a crash
       (``episode.crash_after_failures`` consecutive failed navigations);
     - ``truncated`` after ``episode.max_decision_steps`` steps.
 
-    ## Scenes
-    ``scenes`` is one scene, a list, or a :class:`~rasls.scene.source.SceneSource` (such as
-    :class:`~rasls.scene.procedural.ProceduralScenes`, a new office every episode). Each reset
-    asks the source for the scene of the next episode (counted from the last seeding) and builds
-    a new world only when the scene changes; a list is wrapped in a
-    :class:`~rasls.scene.source.SceneList`, which moves to the next scene after every
-    ``episode.episodes_per_scene`` episodes. All scenes share the source's minimum corner and
-    must fit in ``mapping.map_size_m``; a list is checked at construction, a drawn scene when
-    drawn. An environment never seeded draws its seed from the operating system.
+    ## Arguments
+    - ``scenes``: one scene, a list, or a :class:`~rasls.scene.source.SceneSource` (such as
+      :class:`~rasls.scene.procedural.ProceduralScenes`, a new office every episode). Each reset
+      asks the source for the scene of the next episode (counted from the last seeding) and
+      builds a new world only when the scene changes; a list is wrapped in a
+      :class:`~rasls.scene.source.SceneList`, which moves to the next scene after every
+      ``episode.episodes_per_scene`` episodes. All scenes share the source's minimum corner and
+      must fit in ``mapping.map_size_m``; a list is checked at construction, a drawn scene when
+      drawn.
+    - ``config``: the :class:`~rasls.config.WorldConfig` (its defaults when ``None``).
+    - ``detector``: the object detector (the configured segmentation detector when ``None``).
+    - ``device``: the device of the observations.
+    - ``seed``: seeds the environment as ``env.set_seed(seed)`` does: the noise generator, and the
+      scene source's seed with the episode count restarted, so that two environments made with
+      the same seed run the same episodes under the same actions. ``None`` (the default) leaves
+      it unseeded: the noise and the scene source's seed are drawn from the operating system
+      until ``set_seed`` or ``reset(seed=...)`` is called. A seed is a non-negative integer.
+
+    ## Version History
+    - v0 (Gymnasium id ``rasls/Office-v0``): the initial version; the ``seed`` argument was
+      added without changing the dynamics.
 
     Example:
         >>> from rasls.scene.embedded import load_embedded
-        >>> env = RASLSEnv(load_embedded("val")[0])
-        >>> td = env.reset(seed=0)
+        >>> env = RASLSEnv(load_embedded("val")[0], seed=0)
+        >>> td = env.reset()
         >>> td["belief"].shape == env.map_shape
         True
     """
@@ -90,7 +113,7 @@ class RASLSEnv(EnvBase):
 
     def __init__(self, scenes: Scene | Sequence[Scene] | SceneSource,
                  config: WorldConfig | None = None, detector: Detector | None = None,
-                 device: str | torch.device = "cpu") -> None:
+                 device: str | torch.device = "cpu", *, seed: int | None = None) -> None:
         super().__init__(device=device, batch_size=torch.Size([]))
         self.world_config = config or WorldConfig()
         if isinstance(scenes, SceneSource):
@@ -122,6 +145,8 @@ class RASLSEnv(EnvBase):
         self.navigator = Navigator(self.world_config.robot, self.world_config.navigation)
         self.last_navigation: NavigationResult | None = None
         self._make_specs(grid)
+        if seed is not None:
+            self.set_seed(seed)
 
     # ------------------------------------------------------------------ specs
     def _make_specs(self, grid: GridGeometry) -> None:
@@ -204,6 +229,10 @@ class RASLSEnv(EnvBase):
         return map_grid_for(self.scene, self.world_config)
 
     def _set_seed(self, seed: int | None) -> None:
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)
+                                 or seed < 0):
+            raise ValueError(f"RASLSEnv: seed must be a non-negative integer or None, "
+                             f"got {seed!r}")
         self._rng = np.random.default_rng(seed)
         self._scene_seed = self._fresh_seed() if seed is None else int(seed)
         self._episode = 0
