@@ -1,4 +1,5 @@
-"""Shared fixtures: small hand-built scenes whose geometry the tests can compute by hand."""
+"""Shared fixtures: small hand-built scenes whose geometry the tests can compute by hand, and the
+scripted environments the transform tests run in."""
 
 from __future__ import annotations
 
@@ -6,9 +7,11 @@ import math
 
 import pytest
 import torch
+from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from rasls.mapping.cells import FREE, OCCUPIED
 from rasls.scene.model import RobotStart, Scene, SceneObject, Wall
 
 
@@ -49,3 +52,42 @@ class StubEnv(EnvBase):
 
     def _set_seed(self, seed: int | None) -> None:
         return None
+
+
+class GrowingMapEnv(StubEnv):
+    """A tiny fake occupancy-grid environment: each step, four more rows of the map become
+    known (free, with an occupied cell at the end of each row), and the robot drives 1 m."""
+
+    ROWS_PER_STEP = 4
+
+    def __init__(self, shape: tuple[int, int] = (16, 12), steps: int = 3) -> None:
+        super().__init__(Composite(
+            belief=Bounded(0, OCCUPIED, shape=shape, dtype=torch.uint8),
+            episode_travel_m=Unbounded(shape=(1,), dtype=torch.float32),
+            nav_failed=Categorical(2, shape=(1,), dtype=torch.bool),
+        ), full_done=True)
+        self.map_shape, self.steps = shape, steps
+
+    def _belief(self) -> torch.Tensor:
+        belief = torch.zeros(self.map_shape, dtype=torch.uint8)
+        rows = self._t * self.ROWS_PER_STEP
+        belief[:rows] = FREE
+        belief[:rows, -1] = OCCUPIED
+        return belief
+
+    def _obs(self) -> dict[str, torch.Tensor]:
+        return {"belief": self._belief(),
+                "episode_travel_m": torch.tensor([float(self._t)]),
+                "nav_failed": torch.tensor([self._t % 2 == 1])}
+
+    def _reset(self, tensordict=None, **kwargs) -> TensorDict:
+        self._t = 0
+        flags = {k: torch.tensor([False]) for k in ("done", "terminated", "truncated")}
+        return TensorDict({**self._obs(), **flags}, batch_size=[])
+
+    def _step(self, tensordict: TensorDict) -> TensorDict:
+        self._t += 1
+        over = self._t >= self.steps
+        return TensorDict({**self._obs(), "reward": torch.tensor([10.0]),
+                           "done": torch.tensor([over]), "terminated": torch.tensor([over]),
+                           "truncated": torch.tensor([False])}, batch_size=[])

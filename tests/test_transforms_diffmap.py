@@ -6,12 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from conftest import StubEnv
+from conftest import GrowingMapEnv
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from tensordict import TensorDict
-from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import Compose, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
@@ -319,45 +318,6 @@ def test_transform_forward_on_a_stored_transition() -> None:
 def test_transform_names_a_missing_belief() -> None:
     with pytest.raises(KeyError, match=r"'belief'.*at t"):
         DifferentialMapReward(resolution_m=RES)._step(TensorDict({}, []), _td(office()))
-
-
-class GrowingMapEnv(StubEnv):
-    """A tiny fake occupancy-grid environment: each step, four more rows of the map become
-    known (free, with an occupied cell at the end of each row), and the robot drives 1 m."""
-
-    ROWS_PER_STEP = 4
-
-    def __init__(self, shape: tuple[int, int] = (16, 12), steps: int = 3) -> None:
-        super().__init__(Composite(
-            belief=Bounded(0, OCCUPIED, shape=shape, dtype=torch.uint8),
-            episode_travel_m=Unbounded(shape=(1,), dtype=torch.float32),
-            nav_failed=Categorical(2, shape=(1,), dtype=torch.bool),
-        ), full_done=True)
-        self.map_shape, self.steps = shape, steps
-
-    def _belief(self) -> torch.Tensor:
-        belief = torch.zeros(self.map_shape, dtype=torch.uint8)
-        rows = self._t * self.ROWS_PER_STEP
-        belief[:rows] = FREE
-        belief[:rows, -1] = OCCUPIED
-        return belief
-
-    def _obs(self) -> dict[str, torch.Tensor]:
-        return {"belief": self._belief(),
-                "episode_travel_m": torch.tensor([float(self._t)]),
-                "nav_failed": torch.tensor([self._t % 2 == 1])}
-
-    def _reset(self, tensordict=None, **kwargs) -> TensorDict:
-        self._t = 0
-        flags = {k: torch.tensor([False]) for k in ("done", "terminated", "truncated")}
-        return TensorDict({**self._obs(), **flags}, batch_size=[])
-
-    def _step(self, tensordict: TensorDict) -> TensorDict:
-        self._t += 1
-        over = self._t >= self.steps
-        return TensorDict({**self._obs(), "reward": torch.tensor([10.0]),
-                           "done": torch.tensor([over]), "terminated": torch.tensor([over]),
-                           "truncated": torch.tensor([False])}, batch_size=[])
 
 
 def test_transformed_env_passes_check_env_specs_and_adds_into_the_env_reward() -> None:
