@@ -102,7 +102,9 @@ class GraphAugmentation(Transform):
 
     Outside an environment (a replay buffer), the stored graph keys are already there and the
     transform cannot rebuild them without the episode's history, so ``forward`` refuses; use
-    :meth:`graph_observation` for a single belief.
+    :meth:`graph_observation` for a single belief. The inverse refuses batched data too (a replay
+    buffer's ``extend`` calls it): it maps one environment's slot, and would overwrite the stored
+    slots with waypoints.
 
     Args:
         grid: the belief map's geometry.
@@ -315,6 +317,11 @@ class GraphAugmentation(Transform):
         return source[xy_key][target].to(torch.float32).clone()
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if tensordict.batch_dims:
+            raise RuntimeError(
+                f"{type(self).__name__} maps the action of one environment and runs only inside "
+                "an unbatched environment; it cannot invert batched data (batch size "
+                f"{tuple(tensordict.batch_size)}), such as a replay buffer's")
         slot = tensordict.get(self.action_key, None)
         if slot is None:
             raise KeyError(f"{type(self).__name__}: the tensordict has no {self.action_key!r} "

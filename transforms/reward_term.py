@@ -178,11 +178,18 @@ class ClearReward(Transform):
     reward-term transforms that follow (the waypoint environment's raw map gain would otherwise be
     counted twice).
 
+    On a stored transition (:meth:`forward`, e.g. a replay buffer's sample) it zeroes the reward
+    at ``t+1``, ``("next", reward_key)``, so that the reward-term transforms after it recompute
+    the reward from their terms alone, as in the environment.
+
     Example:
         >>> import torch
         >>> from tensordict import TensorDict
         >>> out = ClearReward()._step(TensorDict({}, []), TensorDict({"reward": torch.ones(1)}, []))
         >>> out["reward"].tolist()
+        [0.0]
+        >>> stored = TensorDict({"next": {"reward": torch.ones(1)}}, [])
+        >>> ClearReward()(stored)["next", "reward"].tolist()
         [0.0]
     """
 
@@ -196,3 +203,11 @@ class ClearReward(Transform):
         if reward is not None:
             next_tensordict.set(self.reward_key, torch.zeros_like(reward))
         return next_tensordict
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        next_tensordict = tensordict.get("next", None)
+        if next_tensordict is None:
+            raise KeyError(f"{type(self).__name__}: a stored transition needs its 'next' entry "
+                           f"(keys: {sorted(map(str, tensordict.keys()))})")
+        tensordict.set("next", self._step(tensordict, next_tensordict))
+        return tensordict
