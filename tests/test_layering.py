@@ -146,3 +146,17 @@ def test_finding_scenes_does_not_import_gymnasium(module: str) -> None:
     """Training, evaluation and the bench find scenes without the Gymnasium registration."""
     wrong = {n for n in imported_modules(module) if _within(n, ("gymnasium", "rasls.env.gym"))}
     assert not wrong, f"{module} imports {sorted(wrong)}"
+
+
+DECOMPOSITION_IMPORTS = ("__future__", "math", "collections", "dataclasses", "numpy", "cv2",
+                         "rasls.config")
+"""All that the free-space decomposition may import: a few standard modules, numpy, OpenCV and
+the configuration's validators."""
+
+
+def test_the_free_space_decomposition_is_pure_mask_geometry() -> None:
+    """No planner, environment, navigation or torch behind :mod:`rasls.baselines.decomposition`
+    (the DUDE planner uses it, not the other way round)."""
+    wrong = {name for name in imported_modules("rasls.baselines.decomposition")
+             if not _within(name, DECOMPOSITION_IMPORTS)}
+    assert not wrong, f"rasls.baselines.decomposition imports {sorted(wrong)}"
