@@ -11,7 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rasls.baselines.dude import DudeConfig, DudePlanner, decompose_free_space
+from rasls.baselines.decomposition import decompose_free_space
+from rasls.baselines.dude import DudeConfig, DudePlanner
 from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.config import ConfigError
 from rasls.env import RASLSEnv

@@ -46,8 +46,8 @@ NODE_CELL_M = 1.0
 NEIGHBOURS = 3
 CHAIR_CELL, DESK_CELL = (1, 1), (5, 1)
 """A chair seen with the first rows, a desk one node further on, seen a step later."""
-CHAIR_BITS, DESK_BITS = 1 << SEMANTIC_CLASSES.index("office_chair"), \
-    1 << SEMANTIC_CLASSES.index("office_desk")
+CHAIR_BITS = 1 << SEMANTIC_CLASSES.index("office_chair")
+DESK_BITS = 1 << SEMANTIC_CLASSES.index("office_desk")
 NUM_ENVS = 2
 MAX_STEPS = 5
 """More than the episode's three steps: every rollout ends on the episode's own end."""
