@@ -1,10 +1,12 @@
 """``python -m rasls.bench``: speed figures of the office world, printed as one JSON object.
 
     python -m rasls.bench [steps=40] [repeats=200] [scene=val] [training=true] [slam=true]
-                          [environment=true] [collector=true] [world.camera.width_px=160 ...]
+                          [environment=true] [collector=true] [ray=false]
+                          [world.camera.width_px=160 ...]
 
 ``environment=false`` skips the environment, graph, reward and scene figures,
 ``collector=false`` the collector and actor throughput, ``slam=false`` the SLAM figures;
+``ray=true`` adds the Ray collector's figures (the ``ray`` extra);
 ``world.*`` sets the world (:class:`rasls.config.WorldConfig`, e.g. ``world.camera.width_px=160
 world.camera.height_px=120`` for a larger camera image). ``--help`` lists every key.
 
@@ -45,6 +47,10 @@ and camera at their configured rates during motion, all in one process on one th
   (one environment, the same actor; ``collector_speedup`` = their ratio) and against
   ``independent_two_process_steps_per_s`` (two such single-process actors side by side, sharing
   nothing: the most two cores give; ``collector_share_of_independent`` = the ratio);
+- with ``ray=true``: ``ray_collector_steps_per_s`` of a two-collector ``RayCollector`` on a local
+  Ray instance (the same actor and batches, timed the same way), its ratio to
+  ``collector_steps_per_s`` (``ray_collector_share_of_multisync``) and ``ray_startup_s`` (Ray's
+  start, the remote collectors' and their first batch);
 - ``replay_bytes_per_transition``: storage bytes of one compact stored transition;
 - with SLAM (``slam=true``, the default): ``slam_update_ms`` per keyframe of the pose-graph back
   end (scan matching, iSAM2, loop closures), ``map_redraw_ms`` with 300 keyframes and
@@ -99,6 +105,8 @@ class BenchArgs:
     """The environment, graph, reward and scene generation figures."""
     collector: bool = True
     """The collector and actor throughput (with training)."""
+    ray: bool = False
+    """The Ray collector's figures (with the collector figures; needs the ``ray`` extra)."""
     world: WorldConfig = dataclasses.field(default_factory=WorldConfig)
 
     def __post_init__(self) -> None:
@@ -355,6 +363,36 @@ def _collector_steps_per_s(env_fn: Callable[[], object], actor: torch.nn.Module,
     return frames / wall
 
 
+def _ray_collector_figures(env_fn: Callable[[], object], actor: torch.nn.Module,
+                           seed: int) -> dict[str, float]:
+    """``ray_collector_steps_per_s`` of a :class:`~torchrl.collectors.distributed.RayCollector`
+    with two collectors on a local Ray instance started for it, timed like
+    :func:`_collector_steps_per_s` (the batches after the first), and ``ray_startup_s``: Ray's
+    start, the remote collectors' and the first batch."""
+    from rasls.training.config import CollectorSection
+    from rasls.training.ray_collector import make_ray_collector, ray_runtime
+
+    settings = CollectorSection(workers=2, backend="ray")  # as training collects
+    per_batch = settings.frames_per_batch
+    started = time.perf_counter()
+    frames, start = 0, None
+    with ray_runtime(settings):
+        collector = make_ray_collector(
+            settings, env_fn, actor, total_frames=(COLLECTOR_TIMED_BATCHES + 1) * per_batch,
+            init_random_frames=0, seed=seed)
+        try:
+            for batch in collector:
+                if start is None:
+                    start = time.perf_counter()
+                    continue
+                frames += batch.numel()
+        finally:
+            wall = time.perf_counter() - start if start is not None else float("nan")
+            collector.shutdown()
+    startup = start - started if start is not None else float("nan")
+    return {"ray_collector_steps_per_s": frames / wall, "ray_startup_s": startup}
+
+
 SAC_TIMED_UPDATES = 5
 """Updates timed per design and batch size (their median is reported)."""
 SAC_BATCH_SIZES = (16, 32, 64, 128)
@@ -387,9 +425,10 @@ def sac_update_figures(scene: Scene, config: WorldConfig, seed: int) -> dict[str
 
 
 def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
-                     repeats: int, collector: bool = True) -> dict[str, object]:
+                     repeats: int, collector: bool = True,
+                     ray: bool = False) -> dict[str, object]:
     """Policy forward, SAC update, replay size and (with ``collector``) collector
-    throughput."""
+    throughput, with ``ray`` the Ray collector's too."""
     import functools
 
     import rasls
@@ -429,6 +468,10 @@ def training_figures(scene: Scene, config: WorldConfig, steps: int, seed: int,
                    independent_two_process_steps_per_s=independent,
                    collector_steps_per_s=collected, collector_speedup=collected / single,
                    collector_share_of_independent=collected / independent)
+    if ray:
+        ray_figures = _ray_collector_figures(env_fn, actor, seed)
+        figures.update(ray_figures, ray_collector_share_of_multisync=(
+            ray_figures["ray_collector_steps_per_s"] / collected))
     return figures
 
 
@@ -503,7 +546,8 @@ def main(args: BenchArgs) -> int:
         figures["slam_decision_step"] = decision_step_figures(steps=8, seed=args.seed)
     if args.training:
         figures.update(training_figures(scene, config, args.steps, args.seed,
-                                        max(5, args.repeats // 10), args.collector))
+                                        max(5, args.repeats // 10), args.collector,
+                                        args.ray))
     env.reset()
     assert env.sim is not None
     figures.update(sensor_figures(env.sim, args.repeats))

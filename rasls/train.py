@@ -5,6 +5,7 @@
     python -m rasls.train -m experiment=rasls,no_semantics seed=0,1,2   # an ablation sweep
     python -m rasls.train resume=runs/rasls/20261213-101500  # continue a killed run
     python -m rasls.train resume=runs/rasls/20261213-101500 collector.total_frames=8192  # extend
+    python -m rasls.train collector=ray collector.ray.address=auto   # collect on a Ray cluster
 
 A run writes ``runs/<experiment>/<timestamp>/`` (in a sweep ``<sweep folder>/<experiment>_seed
 <seed>/``), created only once the config is valid: ``config.yaml`` (the resolved config),
@@ -13,7 +14,8 @@ A run writes ``runs/<experiment>/<timestamp>/`` (in a sweep ``<sweep folder>/<ex
 
 ``resume=`` continues from the run's saved config. Overrides given with it that equal the saved
 values change nothing; those of :data:`SAFE_ON_RESUME` (extending ``collector.total_frames``,
-logging, evaluation and checkpoint cadence, ``device``, ``threads``) are applied, written into
+the collector backend and its Ray settings, logging, evaluation and checkpoint cadence,
+``device``, ``threads``) are applied, written into
 ``config.yaml`` and recorded in ``resumes.yaml`` (one entry per resume); any other is refused
 with a message naming it (exit code 2).
 
@@ -49,7 +51,8 @@ if TYPE_CHECKING:
 
 RUN_STAMP = "%Y%m%d-%H%M%S"
 """``time.strftime`` format of a new run folder's name."""
-SAFE_ON_RESUME = ("collector.total_frames", "collector.start_method", "device", "threads",
+SAFE_ON_RESUME = ("collector.total_frames", "collector.start_method", "collector.backend",
+                  "collector.ray.", "device", "threads",
                   "logger.", "optim.eval_every_batches", "optim.eval_episodes",
                   "optim.eval_max_decision_steps", "optim.checkpoint_every_batches",
                   "optim.keep_checkpoints")

@@ -146,3 +146,15 @@ def test_finding_scenes_does_not_import_gymnasium(module: str) -> None:
     """Training, evaluation and the bench find scenes without the Gymnasium registration."""
     wrong = {n for n in imported_modules(module) if _within(n, ("gymnasium", "rasls.env.gym"))}
     assert not wrong, f"{module} imports {sorted(wrong)}"
+
+
+RAY_MODULES = frozenset({"rasls.training.ray_collector"})
+"""The only modules that import Ray (the optional ``ray`` extra): the training loop and the
+benchmark import it lazily, when a Ray collector is asked for."""
+
+
+def test_only_the_ray_collector_module_imports_ray() -> None:
+    importers = {module for module in MODULES
+                 if any(_within(name, ("ray", "torchrl.collectors.distributed"))
+                        for name in imported_modules(module))}
+    assert importers == RAY_MODULES

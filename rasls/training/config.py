@@ -81,15 +81,51 @@ class LossSection:
                 "target_entropy", "must be 'auto' or a finite number", self.target_entropy)
 
 
+COLLECTOR_BACKENDS = ("local", "ray")
+"""The values of ``collector.backend``."""
+
+
+@dataclass
+class RaySection:
+    """Where the Ray collectors of ``collector.backend=ray`` run and what each one reserves."""
+
+    address: str = ""
+    """``""``: start a local Ray instance for the command (stopped when it ends); ``auto``: join
+    the cluster that ``ray start`` started on this machine; ``host:port`` or
+    ``ray://host:port``: join the cluster at that address. A process that has already called
+    ``ray.init`` uses its own Ray instance whatever the address."""
+    num_cpus_per_collector: float = 1.0
+    """CPUs that each remote collector reserves on the cluster (it runs one environment)."""
+    memory_mb_per_collector: int = 2048
+    """Memory (MiB) that each remote collector reserves on the cluster."""
+    connect_timeout_s: float = 20.0
+    """Longest wait to reach the cluster at ``address``; past it the run stops, naming it."""
+
+    def __post_init__(self) -> None:
+        require(isinstance(self.address, str), "ray", "address",
+                "must be '', auto, host:port or ray://host:port", self.address)
+        require_positive(self, "num_cpus_per_collector", "connect_timeout_s")
+        require_int(self, 1, "memory_mb_per_collector")
+
+
 @dataclass
 class CollectorSection:
     workers: int = 2
+    """Environments collecting in parallel: worker processes of a ``MultiSyncCollector``
+    (``backend=local``) or remote collectors of a ``RayCollector`` (``backend=ray``)."""
     frames_per_batch: int = 64
     total_frames: int = 2048
     init_random_frames: int = 256
     start_method: str = "spawn"
+    """Start method of the local worker processes (unused by ``backend=ray``)."""
+    backend: str = "local"
+    """``local``: worker processes on this machine; ``ray``: remote collectors on a Ray
+    cluster (:class:`RaySection`)."""
+    ray: RaySection = field(default_factory=RaySection)
 
     def __post_init__(self) -> None:
+        require(self.backend in COLLECTOR_BACKENDS, "collector", "backend",
+                f"must be one of {list(COLLECTOR_BACKENDS)}", self.backend)
         require_int(self, 1, "workers", "frames_per_batch", "total_frames")
         require_int(self, 0, "init_random_frames")
         require(self.frames_per_batch % self.workers == 0, "collector", "frames_per_batch",

@@ -4,7 +4,7 @@ transitions, update the masked discrete SAC loss, evaluate greedily, log and che
 Everything runs from one :class:`~rasls.training.config.TrainSettings`; ``python -m rasls.train``
 builds it from the Hydra config. The loop reads top to bottom like the algorithm:
 
-    for batch in collector:                      # frames from the worker processes
+    for batch in collector:                      # frames from the workers (local or Ray)
         replay.extend(compact(batch))
         for _ in range(updates_per_batch):       # once past the random warm-up
             loss = sac(replay.sample().to(device))
@@ -18,17 +18,25 @@ transform rebuilds neighbour lists with numpy on sampling) and each sampled batc
 the device. The collector workers, the greedy evaluation and the saved policy use a CPU copy of
 the actor (``policy``), which receives the learner's actor weights after every update round;
 the code path is the same on a CPU-only machine.
+
+Collectors: ``collector.backend=local`` collects with worker processes of a
+:class:`~torchrl.collectors.MultiSyncCollector`; ``collector.backend=ray`` with remote
+collectors on a Ray cluster (:mod:`rasls.training.ray_collector`, imported only then, so that
+this module does not need Ray). Both build their environments with :func:`make_env_factory`
+and yield ``[workers, frames]`` batches; nothing else in the loop depends on the backend, and
+a resumed run may change it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import functools
 import json
 import math
 import time
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -36,7 +44,7 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
-from torchrl.collectors import MultiSyncCollector
+from torchrl.collectors import BaseCollector, MultiSyncCollector
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType
 from torchrl.record.loggers import CSVLogger, Logger
@@ -311,8 +319,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
     if remaining <= 0:
         return TrainResult(run_dir, counters, history, evaluations, episodes)
     loggers = _make_loggers(settings, run_dir)
-    weight_sync = SharedMemWeightSyncScheme(atomic=True)
-    collector = _make_collector(settings, policy, remaining, counters, weight_sync)
+    collector, batches, resources = _make_collector(settings, policy, remaining, counters)
     eval_envs = [make_env_factory(settings, scene)()
                  for scene in resolve_scenes(settings.env.eval_scenes)]
     recent: deque[dict[str, float]] = deque(maxlen=RECENT_EPISODES)
@@ -323,7 +330,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
     start = time.perf_counter()
     start_frames = counters.frames
     try:
-        for batch in collector:
+        for batch in batches:
             ended_terms = term_sums.update(batch)  # [workers, frames]: sums per worker
             batch = batch.reshape(-1)
             counters.frames += batch.numel()
@@ -365,8 +372,7 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
                             (history, evaluations, episodes), settings)
                 saved_at = counters.frames
     finally:
-        collector.shutdown()
-        weight_sync.shutdown()  # now, not in __del__: a shutdown during garbage collection can hang
+        resources.close()  # the collector, its weight sync, a Ray instance started for the run
         if progress is not None:
             progress.close()
     if saved_at != counters.frames:  # the last periodic checkpoint may already be the final one
@@ -392,24 +398,45 @@ def _check_compatible(saved: dict[str, Any], current: dict[str, Any], where: Pat
 
 
 def _make_collector(settings: TrainSettings, policy: torch.nn.Module, remaining: int,
-                    counters: Counters,
-                    weight_sync: SharedMemWeightSyncScheme) -> MultiSyncCollector:
+                    counters: Counters
+                    ) -> tuple[BaseCollector, Iterator[TensorDictBase], contextlib.ExitStack]:
+    """The collector of ``settings.collector.backend`` for the ``remaining`` frames (rounded up
+    to whole batches), its batches, and what to close once the run ends (the collector, its
+    weight sync and, with Ray, a Ray instance started for the run), closed here already when
+    building fails."""
     c = settings.collector
-    frames_per_batch = c.frames_per_batch
-    total = math.ceil(remaining / frames_per_batch) * frames_per_batch
-    with using_start_method(c.start_method):  # the workers start now
-        collector = MultiSyncCollector(
-            [make_env_factory(settings, settings.env.train_scenes)] * c.workers,
-            policy=policy, frames_per_batch=frames_per_batch, total_frames=total,
-            init_random_frames=max(0, c.init_random_frames - counters.frames),
-            exploration_type=ExplorationType.RANDOM, num_threads=settings.threads,
-            num_sub_threads=1, cat_results="stack",
-            # Atomic: workers act with the weights of the last update_policy_weights_(), never
-            # a mix.
-            weight_sync_schemes={"policy": weight_sync})
+    total = math.ceil(remaining / c.frames_per_batch) * c.frames_per_batch
+    init_random = max(0, c.init_random_frames - counters.frames)
     # Distinct worker seeds that also differ between a run and its resumed continuation.
-    collector.set_seed(settings.seed * SEED_STRIDE + counters.frames)
-    return collector
+    seed = settings.seed * SEED_STRIDE + counters.frames
+    env_fn = make_env_factory(settings, settings.env.train_scenes)
+    resources = contextlib.ExitStack()
+    try:
+        if c.backend == "ray":
+            from rasls.training.ray_collector import make_ray_collector, ray_batches, ray_runtime
+
+            resources.enter_context(ray_runtime(c))
+            ray_collector = make_ray_collector(c, env_fn, policy, total, init_random, seed)
+            resources.callback(ray_collector.shutdown)
+            return ray_collector, ray_batches(ray_collector), resources
+        weight_sync = SharedMemWeightSyncScheme(atomic=True)
+        # Shut down with the run, not in __del__: a shutdown during garbage collection can hang.
+        resources.callback(weight_sync.shutdown)
+        with using_start_method(c.start_method):  # the workers start now
+            collector = MultiSyncCollector(
+                [env_fn] * c.workers, policy=policy, frames_per_batch=c.frames_per_batch,
+                total_frames=total, init_random_frames=init_random,
+                exploration_type=ExplorationType.RANDOM, num_threads=settings.threads,
+                num_sub_threads=1, cat_results="stack",
+                # Atomic: workers act with the weights of the last update_policy_weights_(),
+                # never a mix.
+                weight_sync_schemes={"policy": weight_sync})
+        resources.callback(collector.shutdown)
+        collector.set_seed(seed)
+        return collector, iter(collector), resources
+    except BaseException:
+        resources.close()
+        raise
 
 
 def _update(loss: SharedTrunkSACLoss, replay: Any,

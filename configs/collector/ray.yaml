@@ -1,0 +1,13 @@
+# torchrl RayCollector: `workers` remote collectors on a Ray cluster, each with its own
+# environment (the same factory as the local workers), the learner's policy weights sent to
+# them after every update round. Batches, warm-up and totals as with the local workers.
+defaults:
+  - two_workers
+  - _self_
+
+backend: ray
+ray:
+  address: ""                   # "": a local Ray instance for this command; auto | host:port | ray://host:port
+  num_cpus_per_collector: 1
+  memory_mb_per_collector: 2048
+  connect_timeout_s: 20

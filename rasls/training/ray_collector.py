@@ -1,0 +1,209 @@
+"""The ``collector.backend=ray`` collector: TorchRL's
+:class:`~torchrl.collectors.distributed.RayCollector`.
+
+Ray is the scale-out engine TorchRL ships collectors for: with it the same training loop
+collects with remote collectors on a cluster of machines (or several on this one) instead of
+worker processes of a :class:`~torchrl.collectors.MultiSyncCollector`. Each remote collector is
+a Ray actor that runs one environment built by the training's own factory
+(:func:`rasls.training.loop.make_env_factory`) and acts with a CPU copy of the policy; the
+learner sends it the new weights after every update round
+(``collector.update_policy_weights_()``, as with the local workers). Batches come back stacked
+``[workers, frames]`` like the local collector's, so replay, loss, logs and checkpoints are the
+same.
+
+This module imports Ray; the training loop imports it only when ``collector.backend=ray``.
+
+* :func:`ray_runtime` joins the cluster at ``collector.ray.address`` (or starts a local Ray
+  instance for the command), refuses an address it cannot reach within
+  ``collector.ray.connect_timeout_s`` and a cluster with fewer CPUs or less memory than the
+  collectors reserve, naming the address and the numbers.
+* :func:`make_ray_collector` builds the collector; :func:`ray_batches` iterates it and turns the
+  loss of a remote collector into :class:`RayCollectorLost`, naming it, instead of Ray's error.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import socket
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import ray
+import torch
+from ray.exceptions import GetTimeoutError, RayActorError
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+from torchrl.collectors.distributed import RayCollector
+from torchrl.envs import EnvBase
+from torchrl.envs.utils import ExplorationType
+
+from rasls.config import ConfigError
+from rasls.training.config import CollectorSection, RaySection
+
+__all__ = ["RayClusterError", "RayCollectorLost", "make_ray_collector", "ray_batches",
+           "ray_runtime"]
+
+LOCAL_ADDRESS = ""
+"""``collector.ray.address`` that starts a local Ray instance for the command."""
+AUTO_ADDRESS = "auto"
+"""``collector.ray.address`` that joins the cluster ``ray start`` started on this machine."""
+CLIENT_SCHEME = "ray://"
+"""Prefix of a Ray Client address (``ray://host:port``)."""
+MIB = 2**20
+"""Bytes per MiB (``collector.ray.memory_mb_per_collector``)."""
+LIVENESS_TIMEOUT_S = 5.0
+"""Longest wait for a remote collector to answer the liveness probe that names a lost one."""
+
+
+class RayClusterError(ConfigError):
+    """The Ray cluster of ``collector.ray.address`` cannot be reached or cannot host the
+    collectors (a bad configuration: ``python -m rasls.train`` exits with code 2)."""
+
+
+class RayCollectorLost(RuntimeError):
+    """A remote collector died during the run (its process was killed, its node lost)."""
+
+
+def _host_port(address: str) -> tuple[str, int] | None:
+    """The host and port of ``host:port`` or ``ray://host:port``; ``None`` for another form."""
+    host, sep, port = address.removeprefix(CLIENT_SCHEME).rpartition(":")
+    if not sep or not host or not port.isdigit():
+        return None
+    return host, int(port)
+
+
+def _probe(address: str, timeout_s: float) -> None:
+    """Raise :class:`RayClusterError` unless something listens at ``address`` (``host:port`` or
+    ``ray://host:port``) within ``timeout_s``: ``ray.init`` itself may retry for minutes."""
+    where = _host_port(address)
+    if where is None:
+        raise RayClusterError(f"collector.ray.address = {address!r}: must be '', "
+                              f"{AUTO_ADDRESS!r}, host:port or {CLIENT_SCHEME}host:port")
+    try:
+        with socket.create_connection(where, timeout=timeout_s):
+            pass
+    except OSError as err:
+        raise RayClusterError(
+            f"collector.ray.address = {address!r}: no Ray cluster reachable there within "
+            f"{timeout_s:g} s (collector.ray.connect_timeout_s): {err}") from None
+
+
+def _join(settings: RaySection) -> None:
+    """``ray.init`` for ``settings.address``; an unreachable address raises
+    :class:`RayClusterError` naming it."""
+    address = settings.address
+    if address not in (LOCAL_ADDRESS, AUTO_ADDRESS):
+        _probe(address, settings.connect_timeout_s)
+    try:
+        ray.init(address=address or None, include_dashboard=False, logging_level="warning")
+    except Exception as err:  # ConnectionError, an authentication error, a client error ...
+        where = "a local Ray instance" if address == LOCAL_ADDRESS else f"the Ray cluster at " \
+                                                                        f"{address!r}"
+        raise RayClusterError(f"collector.ray.address = {address!r}: cannot start or join "
+                              f"{where} ({type(err).__name__}: {err})") from err
+
+
+def check_capacity(collector: CollectorSection) -> None:
+    """Refuse ``collector.workers`` remote collectors that the cluster's CPUs or memory cannot
+    all host at once (Ray would keep the rest pending, and the first batch would never come).
+
+    Raises:
+        RayClusterError: naming what the collectors reserve and what the cluster has.
+    """
+    resources = ray.cluster_resources()
+    settings = collector.ray
+    cpus = collector.workers * settings.num_cpus_per_collector
+    has_cpus = float(resources.get("CPU", 0.0))
+    if cpus > has_cpus:
+        raise RayClusterError(
+            f"collector.workers = {collector.workers} Ray collectors of "
+            f"collector.ray.num_cpus_per_collector = {settings.num_cpus_per_collector:g} need "
+            f"{cpus:g} CPUs, the Ray cluster has {has_cpus:g}")
+    memory_mb = collector.workers * settings.memory_mb_per_collector
+    has_mb = float(resources.get("memory", 0.0)) / MIB
+    if memory_mb > has_mb:
+        raise RayClusterError(
+            f"collector.workers = {collector.workers} Ray collectors of "
+            f"collector.ray.memory_mb_per_collector = {settings.memory_mb_per_collector} need "
+            f"{memory_mb} MiB, the Ray cluster has {has_mb:.0f} MiB")
+
+
+@contextlib.contextmanager
+def ray_runtime(collector: CollectorSection) -> Iterator[None]:
+    """Ray for the block: joined (or started) at ``collector.ray.address`` and shut down on
+    leaving when the block started it; a process where Ray is already initialised keeps its
+    own instance. The cluster must host ``collector.workers`` collectors
+    (:func:`check_capacity`)."""
+    started = not ray.is_initialized()
+    if started:
+        _join(collector.ray)
+    try:
+        check_capacity(collector)
+        yield
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def make_ray_collector(collector: CollectorSection, env_fn: Callable[[], EnvBase],
+                       policy: torch.nn.Module, total_frames: int, init_random_frames: int,
+                       seed: int) -> RayCollector:
+    """A synchronous :class:`RayCollector` of ``collector.workers`` remote collectors, each one
+    environment of ``env_fn`` acting with a copy of ``policy`` (exploring), its batches stacked
+    ``[workers, frames_per_batch / workers]``; Ray must be initialised (:func:`ray_runtime`).
+
+    The remote collectors start with ``policy``'s current weights and receive new ones on every
+    ``update_policy_weights_()``; they are seeded from ``seed`` (distinct seeds)."""
+    resources = {"num_cpus": collector.ray.num_cpus_per_collector,
+                 "memory": collector.ray.memory_mb_per_collector * MIB}
+    ray_collector = RayCollector(
+        [env_fn] * collector.workers, policy=policy, collector_class=Collector,
+        frames_per_batch=collector.frames_per_batch, total_frames=total_frames,
+        init_random_frames=init_random_frames, exploration_type=ExplorationType.RANDOM,
+        sync=True, remote_configs=resources)
+    try:
+        ray_collector.update_policy_weights_()  # the first sync: policy's weights now
+        ray_collector.set_seed(seed)
+    except BaseException:
+        ray_collector.shutdown()
+        raise
+    return ray_collector
+
+
+def _lost_collectors(actors: list[Any], err: RayActorError) -> list[int]:
+    """Indices of the remote collectors ``actors`` that died: the one ``err`` names, or else
+    those that no longer answer a liveness probe."""
+    named = [i for i, actor in enumerate(actors)
+             if getattr(err, "actor_id", None) is not None
+             and actor._actor_id.hex() == err.actor_id]
+    if named:
+        return named
+    lost = []
+    for index, actor in enumerate(actors):
+        try:
+            ray.get(actor.__ray_ready__.remote(), timeout=LIVENESS_TIMEOUT_S)
+        except (RayActorError, GetTimeoutError):
+            lost.append(index)
+    return lost
+
+
+def ray_batches(collector: RayCollector) -> Iterator[TensorDictBase]:
+    """The batches of ``collector``; a remote collector that dies stops the run with
+    :class:`RayCollectorLost` naming it (Ray does not restart it: its environment's episode and
+    seed stream would not continue where they were)."""
+    actors = list(collector.remote_collectors)  # a failed iteration shuts the collector down
+    batches = iter(collector)
+    while True:
+        try:
+            batch = next(batches)
+        except StopIteration:
+            return
+        except RayActorError as err:
+            lost = _lost_collectors(actors, err)
+            names = ", ".join(str(i) for i in lost) or "unknown"
+            raise RayCollectorLost(
+                f"Ray collector(s) {names} of {collector.num_workers} died during the run "
+                f"(actor {err.actor_id}); the last checkpoint is in the run folder, "
+                f"continue with resume=<run folder>") from err
+        yield batch
+
