@@ -160,3 +160,15 @@ def test_the_free_space_decomposition_is_pure_mask_geometry() -> None:
     wrong = {name for name in imported_modules("rasls.baselines.decomposition")
              if not _within(name, DECOMPOSITION_IMPORTS)}
     assert not wrong, f"rasls.baselines.decomposition imports {sorted(wrong)}"
+
+
+RAY_MODULES = frozenset({"rasls.training.ray_collector"})
+"""The only modules that import Ray (the optional ``ray`` extra): the training loop and the
+benchmark import it lazily, when a Ray collector is asked for."""
+
+
+def test_only_the_ray_collector_module_imports_ray() -> None:
+    importers = {module for module in MODULES
+                 if any(_within(name, ("ray", "torchrl.collectors.distributed"))
+                        for name in imported_modules(module))}
+    assert importers == RAY_MODULES
