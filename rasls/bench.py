@@ -65,12 +65,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 import torch
+from tensordict import TensorDictBase
 from torchrl.envs.utils import step_mdp
 
 from rasls.baselines.frontier import NearestFrontierPlanner
@@ -349,18 +351,25 @@ def _collector_steps_per_s(env_fn: Callable[[], object], actor: torch.nn.Module,
             exploration_type=ExplorationType.RANDOM, num_threads=1, cat_results="stack",
             weight_sync_schemes={"policy": weight_sync})
     collector.set_seed(seed)
-    frames, start = 0, None
     try:
-        for batch in collector:
-            if start is None:  # the first batch includes the workers' start-up
-                start = time.perf_counter()
-                continue
-            frames += batch.numel()
+        frames, _, wall = _timed_batches(collector)
     finally:
-        wall = time.perf_counter() - start if start is not None else float("nan")
         collector.shutdown()
         weight_sync.shutdown()  # now, not in __del__: a shutdown during garbage collection can hang
     return frames / wall
+
+
+def _timed_batches(collector: Iterable[TensorDictBase]) -> tuple[int, float, float]:
+    """Run ``collector`` to its end: the frames collected after its first batch (which includes
+    the workers' start-up), the ``time.perf_counter()`` at which that first batch arrived and
+    the wall seconds after it (NaN without batches)."""
+    frames, start = 0, float("nan")
+    for batch in collector:
+        if math.isnan(start):
+            start = time.perf_counter()
+            continue
+        frames += batch.numel()
+    return frames, start, time.perf_counter() - start
 
 
 def _ray_collector_figures(env_fn: Callable[[], object], actor: torch.nn.Module,
@@ -375,22 +384,15 @@ def _ray_collector_figures(env_fn: Callable[[], object], actor: torch.nn.Module,
     settings = CollectorSection(workers=2, backend="ray")  # as training collects
     per_batch = settings.frames_per_batch
     started = time.perf_counter()
-    frames, start = 0, None
     with ray_runtime(settings):
         collector = make_ray_collector(
             settings, env_fn, actor, total_frames=(COLLECTOR_TIMED_BATCHES + 1) * per_batch,
             init_random_frames=0, seed=seed)
         try:
-            for batch in collector:
-                if start is None:
-                    start = time.perf_counter()
-                    continue
-                frames += batch.numel()
+            frames, start, wall = _timed_batches(collector)
         finally:
-            wall = time.perf_counter() - start if start is not None else float("nan")
             collector.shutdown()
-    startup = start - started if start is not None else float("nan")
-    return {"ray_collector_steps_per_s": frames / wall, "ray_startup_s": startup}
+    return {"ray_collector_steps_per_s": frames / wall, "ray_startup_s": start - started}
 
 
 SAC_TIMED_UPDATES = 5
