@@ -73,6 +73,14 @@ def require_non_negative(obj: Any, *names: str) -> None:
                 "must be a finite non-negative number", value)
 
 
+def require_non_empty(obj: Any, *names: str) -> None:
+    """Each field ``names`` of ``obj`` is a non-empty string (a path, a name)."""
+    for name in names:
+        value = getattr(obj, name)
+        require(isinstance(value, str) and value != "", type(obj).__name__, name,
+                "must not be empty", value)
+
+
 def require_unit_interval(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)

@@ -25,8 +25,8 @@ import numpy as np
 import yaml
 from matplotlib.figure import Figure
 
-from rasls.config import require, require_int
-from rasls.structured import EXIT_USAGE, command
+from rasls.config import require, require_int, require_non_empty
+from rasls.structured import EXIT_USAGE, REQUIRED, command
 from rasls.training.run_files import CONFIG_FILE, HISTORY_FILE
 
 
@@ -34,7 +34,7 @@ from rasls.training.run_files import CONFIG_FILE, HISTORY_FILE
 class ReportArgs:
     """The keys of ``python -m rasls.report``."""
 
-    runs: str = "???"
+    runs: str = REQUIRED
     """A run folder of rasls.train, or a folder holding several (a sweep)."""
     out: str = ""
     """Output folder (empty: the runs folder)."""
@@ -43,6 +43,7 @@ class ReportArgs:
 
     def __post_init__(self) -> None:
         require_int(self, 1, "window")
+        require_non_empty(self, "runs")
         require(Path(self.runs).is_dir(), "ReportArgs", "runs", "no such folder", self.runs)
 
 

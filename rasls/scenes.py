@@ -24,10 +24,17 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rasls.config import MappingConfig, require, require_int
+from rasls.config import MappingConfig, require, require_int, require_non_empty
 from rasls.scene.model import Scene
 from rasls.scene.validation import SceneError
-from rasls.structured import EXIT_USAGE, HELP_WORDS, UsageError, help_text, parse_command_line
+from rasls.structured import (
+    EXIT_USAGE,
+    HELP_WORDS,
+    REQUIRED,
+    UsageError,
+    help_text,
+    parse_command_line,
+)
 
 USAGE = """\
 usage:
@@ -45,17 +52,8 @@ usage:
 
 EXIT_OK = 0
 EXIT_REFUSED = 1
-REQUIRED = "???"
-"""OmegaConf's marker of a value the command line must give."""
 MIN_RENDER_RESOLUTION_M = 0.005
 """Finest raster that ``render`` draws (a 100 m office is then 20 000 cells on a side)."""
-
-
-def require_given(args: Any, *names: str) -> None:
-    """Each field ``names`` of ``args`` is a non-empty string (a path)."""
-    for name in names:
-        require(getattr(args, name) != "", type(args).__name__, name, "must not be empty",
-                getattr(args, name))
 
 
 @dataclass
@@ -75,7 +73,7 @@ class GenerateArgs:
         from rasls.scene.generator import GENERATOR_PRESETS
         from rasls.scene.procedural import LAYOUT_NAMES
 
-        require_given(self, "out")
+        require_non_empty(self, "out")
         require_int(self, 1, "n")
         require_int(self, 0, "seed")
         styles = (*GENERATOR_PRESETS, *LAYOUT_NAMES)
@@ -100,7 +98,7 @@ class RenderArgs:
     """Metres per pixel."""
 
     def __post_init__(self) -> None:
-        require_given(self, "scene", "out")
+        require_non_empty(self, "scene", "out")
         require(MIN_RENDER_RESOLUTION_M <= self.resolution_m < math.inf, "RenderArgs",
                 "resolution_m", f"must be finite and at least {MIN_RENDER_RESOLUTION_M} m (a "
                 "finer raster would not fit in memory for a large office)", self.resolution_m)
@@ -114,7 +112,7 @@ class ValidateArgs:
     """The scene file to check."""
 
     def __post_init__(self) -> None:
-        require_given(self, "scene")
+        require_non_empty(self, "scene")
 
 
 def _generate(args: GenerateArgs) -> int:

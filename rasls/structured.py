@@ -44,13 +44,15 @@ from typing import Any, TypeVar
 
 from rasls.config import ConfigError
 
-__all__ = ["EXIT_USAGE", "UsageError", "build", "command", "field_docs", "help_text",
+__all__ = ["EXIT_USAGE", "REQUIRED", "UsageError", "build", "command", "field_docs", "help_text",
            "parse_command_line", "schema"]
 
 T = TypeVar("T")
 
 EXIT_USAGE = 2
 """Exit code of every command for a refused command line."""
+REQUIRED = "???"
+"""The default of a key the command line must give (OmegaConf's ``MISSING`` marker)."""
 HELP_WORDS = ("-h", "--help")
 DOC_LINE_CHARS = 96
 """A key's line in ``--help`` shows at most this much of its docstring's first sentence."""
@@ -196,7 +198,7 @@ def _hints(cls: type) -> dict[str, Any]:
 def _instantiate(cls: type[T], config: Any, where: str) -> T:
     """``cls`` built from the merged ``config`` node, nested dataclasses first; a
     :class:`ConfigError` of a field is re-raised under its dotted key below ``where``."""
-    from omegaconf import MISSING
+    from omegaconf import OmegaConf
 
     kwargs: dict[str, Any] = {}
     for field in dataclasses.fields(cls):
@@ -207,8 +209,7 @@ def _instantiate(cls: type[T], config: Any, where: str) -> T:
         if dataclasses.is_dataclass(hint):
             kwargs[field.name] = _instantiate(hint, config[field.name], key)
             continue
-        value = config._get_node(field.name)._value()
-        if value == MISSING:
+        if OmegaConf.is_missing(config, field.name):
             raise ConfigError(f"{key}: missing (a value is required)")
         kwargs[field.name] = _plain(config[field.name], hint)
     try:
@@ -310,9 +311,7 @@ def _default(field: dataclasses.Field) -> Any:
 
 
 def _format(value: Any) -> str:
-    from omegaconf import MISSING
-
-    if value is dataclasses.MISSING or value == MISSING:
+    if value is dataclasses.MISSING or value == REQUIRED:
         return "(required)"
     if isinstance(value, (list, tuple)):
         return "[" + ",".join(_format(v) for v in value) + "]"

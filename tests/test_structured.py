@@ -166,3 +166,11 @@ def test_training_lists_its_keys_and_exits_2_on_a_key_hydra_refuses(tmp_path) ->
                              timeout=120)
     assert refused.returncode == EXIT_USAGE and "optim.batch_sise" in refused.stderr
     assert not any(tmp_path.iterdir())
+
+
+def test_a_required_path_given_empty_is_refused(capsys) -> None:
+    """``runs=`` would otherwise name the current folder."""
+    from rasls.report import main as report_main
+
+    assert report_main(["runs="]) == EXIT_USAGE
+    assert "runs = '': must not be empty" in capsys.readouterr().err
