@@ -14,7 +14,7 @@ from torchrl.envs.utils import check_env_specs
 import rasls
 from rasls.config import ConfigError, WorldConfig
 from rasls.env import RASLSEnv
-from rasls.env.chain import ChainConfig, transformed_env
+from rasls.env.chain import ChainConfig, node_feature_count, transformed_env
 from rasls.transforms.semantic import DEFAULT_PRIMES
 
 SHORT = {"episode": {"max_decision_steps": 3}}
@@ -35,6 +35,7 @@ def test_standard_chain_passes_check_env_specs_and_sums_its_terms():
     masks, actions = rollout["action_mask"], rollout["action"]
     assert masks.gather(-1, actions.unsqueeze(-1)).all()
     assert rollout["node_features"].shape[-2:] == (900, 5)
+    assert node_feature_count(ChainConfig()) == 5
     env.close()
 
 
@@ -43,7 +44,7 @@ def test_ablations_come_from_the_config():
     assert "node_codes" not in plain.observation_spec.keys(True, True)
     td = plain.rollout(1)
     assert set(td["next", "reward_terms"].keys()) == {"travel", "collision"}
-    assert td["node_features"].shape[-1] == 4
+    assert td["node_features"].shape[-1] == 4 == node_feature_count(ChainConfig(semantics=False))
     ariadne = rasls.make_env("val", chain={"semantics": False, "frontier_reward_scale": 0.1},
                              **SHORT)
     assert "frontier" in ariadne.rollout(1)["next", "reward_terms"].keys()  # noqa: SIM118

@@ -30,7 +30,10 @@ from rasls.transforms import (
 )
 from rasls.transforms import keys as K
 from rasls.transforms.reward_term import ClearReward
-from rasls.transforms.viewpoint_graph import ViewpointGraph
+from rasls.transforms.viewpoint_graph import NODE_FEATURE_NAMES, ViewpointGraph
+
+SEMANTIC_FEATURES = 1
+"""Columns the semantic code adds to ``node_features`` (:class:`SemanticPrimeEncoding`)."""
 
 
 def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object]:
@@ -54,6 +57,18 @@ def viewpoint_graph(world: WorldConfig, chain: ChainConfig,
         grid = GridGeometry.from_bounds(((0.0, 0.0), (size_x_m, size_y_m)),
                                         world.mapping.resolution_m)
     return ViewpointGraph(grid, **graph_parameters(world, chain))
+
+
+def node_feature_count(chain: ChainConfig) -> int:
+    """The width of the ``node_features`` the chain gives the policy: the graph's columns
+    (:data:`~rasls.transforms.viewpoint_graph.NODE_FEATURE_NAMES`) and, with semantics, the
+    semantic code's.
+
+    Example:
+        >>> node_feature_count(ChainConfig()), node_feature_count(ChainConfig(semantics=False))
+        (5, 4)
+    """
+    return len(NODE_FEATURE_NAMES) + (SEMANTIC_FEATURES if chain.semantics else 0)
 
 
 def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:

@@ -51,7 +51,7 @@ from torchrl.record.loggers import CSVLogger, Logger
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 import rasls
-from rasls.env.chain import viewpoint_graph
+from rasls.env.chain import node_feature_count, viewpoint_graph
 from rasls.losses import SharedTrunkSACLoss
 from rasls.models import SharedActorCritic, model_config, probabilistic_actor, save_policy
 from rasls.scene.resolve import resolve_scenes
@@ -271,9 +271,9 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
     device = resolve_device(settings.device)
 
     success_coverage = settings.env.world.episode.success_coverage
-    probe = make_env_factory(settings, settings.env.train_scenes)()
-    num_features = probe.observation_spec["node_features"].shape[-1]
-    probe.close()
+    # The training scenes resolve here, so that a bad source is refused before workers start.
+    resolve_scenes(settings.env.train_scenes, procedural=settings.env.procedural)
+    num_features = node_feature_count(settings.env.chain)
     graph = viewpoint_graph(settings.env.world, settings.env.chain)  # the replay's neighbours
     k = graph.k
     net = model_config(settings.model.preset)
