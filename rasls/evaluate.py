@@ -36,13 +36,13 @@ scene is drawn in ``trajectories/``) and ``run.json`` (what was evaluated).
 
 from __future__ import annotations
 
-import importlib
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from rasls.config import EpisodeConfig, SlamConfig, WorldConfig, require, require_int
+from rasls.lazy import lazy_exports
 from rasls.structured import EXIT_USAGE, command
 
 if TYPE_CHECKING:
@@ -53,18 +53,13 @@ if TYPE_CHECKING:
 __all__ = ["EpisodeRecord", "EvaluateArgs", "evaluate", "main", "run_episode", "summarise",
            "table_markdown"]
 
-_LIBRARY = {"EpisodeRecord": "rasls.evaluation.episodes",
-            "run_episode": "rasls.evaluation.episodes", "evaluate": "rasls.evaluation.runner",
-            "summarise": "rasls.evaluation.summary",
-            "table_markdown": "rasls.evaluation.summary"}
-"""The evaluation library's entry points, importable from here; loaded on first use, so that
-the command line (``--help``, a refused key) answers without importing torch."""
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LIBRARY:
-        return getattr(importlib.import_module(_LIBRARY[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# The evaluation library's entry points, importable from here; loaded on first use, so that
+# the command line (``--help``, a refused key) answers without importing torch.
+__getattr__ = lazy_exports(__name__, {
+    "rasls.evaluation.episodes": ("EpisodeRecord", "run_episode"),
+    "rasls.evaluation.runner": ("evaluate",),
+    "rasls.evaluation.summary": ("summarise", "table_markdown"),
+})
 
 PAPER_DECISION_BUDGET = 32
 """Decision steps per episode in the paper's comparison (Table I)."""

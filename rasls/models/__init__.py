@@ -14,8 +14,9 @@ Example:
     (torch.Size([4]), torch.Size([4, 20]))
 """
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from rasls.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from rasls.models.attention import (
@@ -39,7 +40,9 @@ if TYPE_CHECKING:
     from rasls.models.saved import load_policy, save_policy
     from rasls.models.timing import policy_forward_ms
 
-_HOMES = {
+# Where each public name lives. The networks load torch, so the package imports a module on the
+# first use of one of its names: reading a model preset (rasls.models.config) costs nothing.
+__getattr__ = lazy_exports(__name__, {
     "rasls.models.attention": ("GraphBackbone", "PointerActorNet", "QValueNet",
                                "SharedActorCritic", "TwinQHeads"),
     "rasls.models.config": ("PRESETS", "ModelConfig", "model_config"),
@@ -48,17 +51,7 @@ _HOMES = {
                             "make_greedy_policy", "make_qvalue", "probabilistic_actor"),
     "rasls.models.saved": ("load_policy", "save_policy"),
     "rasls.models.timing": ("policy_forward_ms",),
-}
-"""Where each public name lives. The networks load torch, so the package imports a module on
-the first use of one of its names: reading a model preset (``rasls.models.config``) costs
-nothing."""
-_HOME_OF = {name: module for module, names in _HOMES.items() for name in names}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _HOME_OF:
-        return getattr(importlib.import_module(_HOME_OF[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+})
 
 
 __all__ = [
