@@ -109,4 +109,10 @@ def test_help_lists_every_key_with_its_default_without_loading_torch():
 
 
 def test_the_world_defaults_as_the_evaluation_does():
-    assert RenderArgs().world == EvaluateArgs().world
+    """An episode row of the evaluation replays in the same world: the paper's budget, SLAM."""
+    from rasls.evaluate import PAPER_DECISION_BUDGET
+
+    world = RenderArgs().world
+    assert world == EvaluateArgs().world
+    assert world.episode.max_decision_steps == PAPER_DECISION_BUDGET
+    assert world.slam.backend == "pose_graph"
