@@ -32,6 +32,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -43,6 +44,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from rasls.config import ConfigError
+from rasls.structured import EXIT_USAGE
 from rasls.training.config import TrainSettings, register_schema, settings_from
 from rasls.training.run_files import CONFIG_FILE, RESUMES_FILE
 
@@ -183,9 +185,7 @@ def new_run_dir(config: dict[str, Any]) -> Path:
 USAGE = """usage: python -m rasls.train [-m] [key=value ...] [experiment=<name>] [resume=<run dir>]
 
 Trains the RASLS policy (Hydra: configs/ of the package; -m sweeps comma-separated values).
-Experiments: default, rasls, no_semantics, ariadne, paper (configs/experiment/)."""
-EXIT_USAGE = 2
-"""Exit code of a refused command line or configuration."""
+Experiments (configs/experiment/): {experiments}."""
 _task_started = False
 """Whether Hydra got as far as the task (a failure before it is a refused configuration)."""
 
@@ -206,14 +206,22 @@ def _hydra_main(cfg: DictConfig) -> None:
     print(json.dumps(summary, indent=2))
 
 
+def experiments() -> list[str]:
+    """The experiment names ``experiment=`` takes: the files of ``configs/experiment/``."""
+    folder = resources.files("rasls.configs").joinpath("experiment")
+    return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir()
+                  if p.name.endswith(".yaml"))
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """``python -m rasls.train``: ``--help`` lists every key; Hydra runs the rest (its own
     options: ``--hydra-help``). A configuration Hydra refuses while composing exits with 2."""
-    from rasls.structured import help_text, quiet_libraries
+    from rasls.structured import HELP_WORDS, help_text, quiet_libraries
 
     args = list(sys.argv[1:] if argv is None else argv)
-    if any(a in ("-h", "--help") for a in args):
-        print(help_text(TrainSettings, USAGE), end="")
+    if any(a in HELP_WORDS for a in args):
+        print(help_text(TrainSettings, USAGE.format(experiments=", ".join(experiments()))),
+              end="")
         return
     quiet_libraries()
     register_schema()

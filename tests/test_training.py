@@ -588,3 +588,9 @@ def test_a_refused_config_creates_no_run_folder(tmp_path):
                          text=True, timeout=120)
     assert out.returncode == 2 and "batch_size" in out.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_every_shipped_experiment_is_tested_and_listed_by_help():
+    from rasls.train import experiments
+
+    assert experiments() == sorted(EXPERIMENTS)
