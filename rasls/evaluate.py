@@ -11,7 +11,9 @@ Keys (``--help`` lists them all, with their defaults):
 - ``methods``: any of ``frontier``, ``dude``, ``random`` (baselines) and ``rasls``,
   ``no_semantics``, ``ariadne`` (learned; see :mod:`rasls.evaluation.methods`).
 - ``checkpoint``: the learned methods' policy files: one policy file or training run folder
-  (one learned method), or a folder of ``<method>.pt`` files such as ``policies``.
+  (one learned method), or a folder of ``<method>.pt`` files such as ``policies``; a method
+  without one there is evaluated with every ``<method>_seed<N>.pt`` file of the folder (one per
+  training seed, such as ``policies/seeds``), its episodes pooled over the seeds.
 - ``episodes`` per scene; episode ``e`` of every scene is seeded ``seed + e`` for all methods.
 - ``workers``: parallel worker processes (``0``: run in this process).
 - ``backend``: ``local`` (worker processes here) or ``ray``: ``workers`` Ray actors on the
@@ -31,9 +33,12 @@ Keys (``--help`` lists them all, with their defaults):
   default; ``false`` saves drawing them, a few seconds per method).
 
 Writes into ``out``: ``episodes.csv`` (one row per episode, appended as episodes finish, so a
-partial run leaves a valid file), ``summary.json`` (per method: success rate, exploration time and
-path length as min/max/mean/std, collisions per episode, mean coverage after each decision step,
-planning milliseconds per decision), ``table.md`` (the layout of the paper's Table I),
+partial run leaves a valid file; ``policy`` names the training seed), ``summary.json`` (per
+method: success rate, exploration time and path length as min/max/mean/std, collisions per
+episode, mean coverage after each decision step, planning milliseconds per decision, 95 %
+confidence intervals ``ci95`` over the policies and episodes (:mod:`rasls.evaluation.intervals`)
+and each policy's own figures), ``table.md`` (the layout of the paper's Table I, with the
+intervals of the mean time and the success rate),
 ``coverage.png`` (mean coverage per decision step with a one-standard-deviation band: Fig. 5),
 one trajectory plot per method (``trajectory_<method>.png``: its first successful episode on the
 first scene, or its first episode there when none succeeded, as Fig. 6; every episode of that
@@ -102,7 +107,8 @@ class EvaluateArgs:
     seed: int = 0
     """Seed of the first episode of every scene."""
     checkpoint: str = ""
-    """The learned methods' policy file, run folder, or folder of <method>.pt files."""
+    """The learned methods' policy file, run folder, or folder of <method>.pt files (or of
+    <method>_seed<N>.pt files, one per training seed)."""
     slots: str = "reach"
     """Decision-slot design the learned methods must have been trained on: reach (the default
     chain), paper (the 20 nearest neighbours) or any; a policy of another design is refused."""

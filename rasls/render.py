@@ -107,7 +107,7 @@ def prepare(args: RenderArgs) -> Episode:
     """
     from rasls.env.simulation import map_grid_for
     from rasls.evaluation.animation import check_animation_path
-    from rasls.evaluation.methods import resolve_checkpoints
+    from rasls.evaluation.methods import MethodError, resolve_checkpoints
     from rasls.scene.resolve import resolve_scenes
     from rasls.scene.validation import check_scene
 
@@ -115,7 +115,11 @@ def prepare(args: RenderArgs) -> Episode:
         out = check_animation_path(args.out)
     config = args.world
     with _naming("method", args.method):
-        (method,) = resolve_checkpoints([args.method], args.checkpoint)
+        method, *others = resolve_checkpoints([args.method], args.checkpoint)
+        if others:
+            raise MethodError(f"checkpoint={args.checkpoint} holds {len(others) + 1} seeds' "
+                              f"policies of {args.method}; an animation shows one: name its "
+                              "file")
     with _naming("scenes", args.scenes):
         scenes = resolve_scenes(args.scenes)
     with _naming("scene", args.scene):

@@ -4,6 +4,7 @@ scripted environments the transform tests run in."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 import torch
@@ -133,3 +134,16 @@ class GrowingMapEnv(StubEnv):
         return TensorDict({**self._obs(), "reward": torch.tensor([10.0]),
                            "done": torch.tensor([over]), "terminated": torch.tensor([over]),
                            "truncated": torch.tensor([False])}, batch_size=[])
+
+
+def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8) -> Path:
+    """An untrained ``<name>.pt`` policy file in ``folder`` on the standard chain (the default
+    decision slots, or the paper's with ``far_slots=0``)."""
+    from rasls.models import make_actor, model_config, save_policy
+
+    features = 5 if semantics else 4
+    folder.mkdir(parents=True, exist_ok=True)
+    return save_policy(folder / f"{name}.pt", make_actor(model_config("cpu"), features, 20),
+                       model_config("cpu"), features, 20,
+                       {"semantics": semantics, "far_slots": far_slots},
+                       {"slam": {"backend": "pose_graph"}})

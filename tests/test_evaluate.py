@@ -13,6 +13,7 @@ from rasls.bench import main as bench_main
 from rasls.env import RASLSEnv
 from rasls.evaluate import EpisodeRecord, main, run_episode, summarise, table_markdown
 from rasls.scene.embedded import load_embedded
+from tests.conftest import tiny_policy
 
 
 def record(method: str, success: bool, time_s: float, path_m: float,
@@ -43,9 +44,11 @@ def test_summary_statistics_by_hand():
 def test_table_has_the_paper_layout():
     table = table_markdown(summarise([record("frontier", True, 100.0, 20.0, [0.2, 0.96])], 1))
     header, rule, row = table.strip().splitlines()
-    assert header.count("|") == rule.count("|") == row.count("|") == 11
+    assert header.count("|") == rule.count("|") == row.count("|") == 15
     assert row.startswith("| frontier | 100.00 | 100.00 | 100.00 | 0.00 | 20.00")
-    assert row.endswith("| 100.0 |")
+    # Success 100 %, then the 95 % intervals: one episode's time is a point, one success out of
+    # one is Wilson's [20.7 %, 100 %]; one policy, one episode.
+    assert row.endswith("| 100.0 | 100.0–100.0 | 20.7–100.0 | 1 | 1 |")
 
 
 def test_run_episode_measures_an_exploration():
@@ -125,23 +128,10 @@ def _smallest_val_scene():
     return min(load_embedded("val"), key=lambda s: s.size_m[0] * s.size_m[1])
 
 
-def _tiny_policy(folder, name: str, semantics: bool, far_slots: int = 8):
-    """An untrained policy file on the standard chain (the default decision slots, or the
-    paper's with ``far_slots=0``)."""
-    from rasls.models import make_actor, model_config, save_policy
-
-    features = 5 if semantics else 4
-    folder.mkdir(parents=True, exist_ok=True)
-    return save_policy(folder / f"{name}.pt", make_actor(model_config("cpu"), features, 20),
-                       model_config("cpu"), features, 20,
-                       {"semantics": semantics, "far_slots": far_slots},
-                       {"slam": {"backend": "pose_graph"}})
-
-
 def test_learned_methods_run_from_a_folder_of_policy_files(tmp_path):
     policies = tmp_path / "policies"
-    _tiny_policy(policies, "rasls", semantics=True)
-    _tiny_policy(policies, "ariadne", semantics=False)
+    tiny_policy(policies, "rasls", semantics=True)
+    tiny_policy(policies, "ariadne", semantics=False)
     out = tmp_path / "eval"
     assert main([f"scenes={_smallest_val_scene().source}", "methods=[ariadne,rasls]",
                  f"checkpoint={policies}", "world.episode.max_decision_steps=2",
@@ -151,7 +141,8 @@ def test_learned_methods_run_from_a_folder_of_policy_files(tmp_path):
     assert all(1 <= int(r["decision_steps"]) <= 2 and float(r["planning_ms_per_decision"]) > 0
                for r in rows)
     run = json.loads((out / "run.json").read_text())
-    assert run["methods"]["rasls"] == str(policies / "rasls.pt")
+    assert run["methods"] == {"ariadne": [str(policies / "ariadne.pt")],
+                              "rasls": [str(policies / "rasls.pt")]}
     assert run["max_decision_steps"] == 2 and run["slam"] == "oracle"
 
 
@@ -162,7 +153,7 @@ def test_a_learned_method_needs_its_checkpoint(tmp_path, capsys):
     assert main(["methods=[rasls]", f"checkpoint={tmp_path}", f"out={out}"]) == 2
     assert f"needs the checkpoint {tmp_path / 'rasls.pt'}, which does not exist" \
         in capsys.readouterr().err
-    one = _tiny_policy(tmp_path / "p", "rasls", semantics=True)
+    one = tiny_policy(tmp_path / "p", "rasls", semantics=True)
     assert main(["methods=[rasls,ariadne]", f"checkpoint={one}", f"out={out}"]) == 2
     assert "is one policy, but 2 learned methods" in capsys.readouterr().err
     one.write_bytes(b"not a policy")
@@ -347,7 +338,7 @@ def test_method_errors_are_the_librarys_own_value_errors(tmp_path):
 def test_a_policy_of_another_slot_design_is_refused_naming_both(tmp_path, capsys):
     from rasls.evaluate import main
 
-    policy = _tiny_policy(tmp_path, "rasls", semantics=True, far_slots=0)
+    policy = tiny_policy(tmp_path, "rasls", semantics=True, far_slots=0)
     args = [f"scenes={_smallest_val_scene().source}", "methods=[rasls]", f"checkpoint={policy}",
             "world.episode.max_decision_steps=1", "world.slam.backend=oracle",
             "animations=false"]
@@ -358,3 +349,39 @@ def test_a_policy_of_another_slot_design_is_refused_naming_both(tmp_path, capsys
     assert not (tmp_path / "refused" / "episodes.csv").exists()
     assert main([*args, "slots=paper", f"out={tmp_path / 'paper'}"]) == 0
     assert main([*args, "slots=any", f"out={tmp_path / 'any'}"]) == 0
+
+
+def test_every_seeds_policy_is_evaluated_and_pooled(tmp_path):
+    seeds = tmp_path / "seeds"
+    for seed in (2, 0):
+        tiny_policy(seeds, "rasls", semantics=True).rename(seeds / f"rasls_seed{seed}.pt")
+    (seeds / "ariadne_seed0.pt.bak").write_bytes(b"")  # neither a policy nor a seed's file
+    out = tmp_path / "eval"
+    assert main([f"scenes={_smallest_val_scene().source}", "methods=[frontier,rasls]",
+                 f"checkpoint={seeds}", "episodes=2", "world.episode.max_decision_steps=1",
+                 "world.slam.backend=oracle", "animations=false", f"out={out}"]) == 0
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    assert [(r["method"], r["policy"], r["episode"]) for r in rows] == [
+        ("frontier", "", "0"), ("rasls", "seed0", "0"), ("rasls", "seed2", "0"),
+        ("frontier", "", "1"), ("rasls", "seed0", "1"), ("rasls", "seed2", "1")]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["rasls"]["policies"] == ["seed0", "seed2"]
+    assert summary["rasls"]["episodes"] == 4 and summary["frontier"]["policies"] == [""]
+    low, high = summary["rasls"]["ci95"]["final_coverage_mean"]
+    assert low <= summary["rasls"]["final_coverage_mean"] <= high
+    run = json.loads((out / "run.json").read_text())
+    assert run["methods"] == {"frontier": None, "rasls": [str(seeds / "rasls_seed0.pt"),
+                                                          str(seeds / "rasls_seed2.pt")]}
+    table = (out / "table.md").read_text()
+    assert "| Policies | Episodes |" in table and table.splitlines()[-1].endswith("| 2 | 4 |")
+
+
+def test_a_folder_without_the_methods_policy_names_both_file_patterns(tmp_path):
+    from rasls.evaluation import MethodError, resolve_checkpoints
+
+    tiny_policy(tmp_path, "ariadne", semantics=False).rename(tmp_path / "ariadne_seed0.pt")
+    with pytest.raises(MethodError, match=r"rasls\.pt, which does not exist \(nor does any "
+                                          r"rasls_seed<N>\.pt"):
+        resolve_checkpoints(["rasls"], str(tmp_path))
+    (method,) = resolve_checkpoints(["ariadne"], str(tmp_path))
+    assert method.policy == "seed0"

@@ -14,7 +14,7 @@ from PIL import Image, ImageSequence
 from rasls.evaluate import EvaluateArgs
 from rasls.evaluation import animation
 from rasls.render import EXIT_OK, EXIT_USAGE, RenderArgs, main
-from tests.conftest import box_room
+from tests.conftest import box_room, tiny_policy
 
 DECISIONS = 3
 
@@ -90,6 +90,14 @@ def test_bad_input_exits_2_naming_the_key(tmp_path, capsys, argv, message):
                 else [*argv, f"out={tmp_path / 'x.gif'}"]) == EXIT_USAGE
     assert message.format(tmp=tmp_path) in capsys.readouterr().err
     assert not (tmp_path / "x.gif").exists()
+
+
+def test_a_folder_of_several_seeds_policies_is_refused(tmp_path, capsys):
+    for seed in (0, 1):
+        tiny_policy(tmp_path, "rasls", semantics=True).rename(tmp_path / f"rasls_seed{seed}.pt")
+    assert main(["method=rasls", f"checkpoint={tmp_path}", f"out={tmp_path / 'x.gif'}"]) \
+        == EXIT_USAGE
+    assert "holds 2 seeds' policies of rasls; an animation shows one" in capsys.readouterr().err
 
 
 def test_mp4_without_ffmpeg_is_refused_with_the_remedy(tmp_path, monkeypatch, capsys):

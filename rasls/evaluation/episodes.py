@@ -55,10 +55,13 @@ class EpisodeRecord:
     decision_xy: np.ndarray | None = field(default=None, repr=False)
     frames: EpisodeFrames | None = field(default=None, repr=False, compare=False)
     """The episode's animation frames, when it was recorded (:mod:`rasls.evaluation.animation`)."""
+    policy: str = ""
+    """Which of the method's policies drove: its training seed (``seed1``) when the method was
+    evaluated over several, ``""`` for a baseline or a single policy file."""
 
-    CSV_FIELDS = ("method", "scene", "episode", "seed", "success", "crashed", "final_coverage",
-                  "decision_steps", "exploration_time_s", "path_length_m", "collisions",
-                  "planning_ms_per_decision", "ate_rmse_m", "map_accuracy")
+    CSV_FIELDS = ("method", "policy", "scene", "episode", "seed", "success", "crashed",
+                  "final_coverage", "decision_steps", "exploration_time_s", "path_length_m",
+                  "collisions", "planning_ms_per_decision", "ate_rmse_m", "map_accuracy")
 
     def csv_row(self) -> dict[str, object]:
         row = {k: getattr(self, k) for k in self.CSV_FIELDS}
@@ -74,7 +77,7 @@ def bare_env(env: EnvBase) -> RASLSEnv:
 
 
 def run_episode(env: EnvBase, planner: Planner, method: str, episode: int,
-                seed: int, observer: Observer | None = None) -> EpisodeRecord:
+                seed: int, observer: Observer | None = None, policy: str = "") -> EpisodeRecord:
     """One episode of ``planner`` on ``env`` (a :class:`RASLSEnv` or one in a transform chain),
     seeded with ``seed``; it ends when the environment says done (success coverage reached,
     a crash, or the decision budget spent). ``observer``, when given, sees every step (outside
@@ -112,8 +115,9 @@ def run_episode(env: EnvBase, planner: Planner, method: str, episode: int,
     success = coverage[-1] >= success_coverage and not crashed
     slam_metrics = sim.slam_metrics()
     return EpisodeRecord(
-        method=method, scene=base.scene.name, episode=episode, seed=seed, success=success,
-        crashed=crashed, final_coverage=coverage[-1], decision_steps=len(coverage) - 1,
+        method=method, policy=policy, scene=base.scene.name, episode=episode, seed=seed,
+        success=success, crashed=crashed, final_coverage=coverage[-1],
+        decision_steps=len(coverage) - 1,
         exploration_time_s=success_time if success else sim.time_s,
         path_length_m=sim.path_length_m, collisions=collisions,
         planning_ms_per_decision=1e3 * float(np.mean(planning_s)),

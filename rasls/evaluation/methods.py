@@ -15,12 +15,16 @@ chosen.
 
 A learned method needs a policy file: ``checkpoint=`` names a policy file (when one learned method
 is evaluated), a training run folder holding ``policy.pt`` (likewise), or a folder of
-``<method>.pt`` files such as the shipped ``policies/``.
+``<method>.pt`` files such as the shipped ``policies/``. In such a folder a method without a
+``<method>.pt`` may instead have one file per training seed, ``<method>_seed<N>.pt`` (the shipped
+``policies/seeds/``): the method is then evaluated with every seed's policy, and its intervals
+span the seeds (:mod:`rasls.evaluation.intervals`).
 """
 
 from __future__ import annotations
 
 import functools
+import re
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -88,12 +92,24 @@ back end); a policy trained with other world overrides is evaluated in the evalu
 with a warning."""
 
 
+SEED_POLICY = re.compile(r"(?P<method>.+)_seed(?P<seed>\d+)\.pt")
+"""File name of one training seed's policy of a learned method: ``<method>_seed<N>.pt``."""
+
+
+def seed_policy_name(method: str, seed: int) -> str:
+    """The file name of training seed ``seed``'s policy of ``method`` (:data:`SEED_POLICY`)."""
+    return f"{method}_seed{seed}.pt"
+
+
 @dataclass(frozen=True)
 class Method:
-    """One method to evaluate: its name and, for a learned method, its policy file."""
+    """One method to evaluate: its name and, for a learned method, its policy file and, when the
+    method is evaluated over several training seeds, which one this is (``policy``)."""
 
     name: str
     checkpoint: Path | None = None
+    policy: str = ""
+    """The policy's label among the method's (``seed2``); ``""`` for a baseline or one policy."""
 
     def __post_init__(self) -> None:
         if self.name not in METHODS:
@@ -176,9 +192,10 @@ def resolve_checkpoints(methods: Sequence[str], checkpoint: str,
 
     ``checkpoint`` is ``""`` (no learned method may be asked for), a policy file or a training
     run folder holding ``policy.pt`` (exactly one learned method), or a folder of
-    ``<method>.pt`` files. Every file is opened here, so a missing or damaged one, or one
-    trained on another decision-slot design than ``slots`` (:func:`check_slot_design`), is
-    refused before any episode runs.
+    ``<method>.pt`` files or, for a method without one, ``<method>_seed<N>.pt`` files (one
+    :class:`Method` per seed, in seed order, labelled ``seed<N>``). Every file is opened here,
+    so a missing or damaged one, or one trained on another decision-slot design than ``slots``
+    (:func:`check_slot_design`), is refused before any episode runs.
 
     Raises:
         UnknownMethodError: an unknown method, or none.
@@ -189,7 +206,7 @@ def resolve_checkpoints(methods: Sequence[str], checkpoint: str,
     if unknown or not methods:
         raise UnknownMethodError(f"unknown or no method(s) {unknown}; known: {', '.join(METHODS)}")
     learned = [m for m in methods if m in LEARNED]
-    files: dict[str, Path] = {}
+    files: dict[str, dict[str, Path]] = {}  # method -> policy label -> file
     if learned:
         if not checkpoint:
             raise MethodError(f"learned method(s) {learned} need checkpoint=<policy file, run "
@@ -202,21 +219,33 @@ def resolve_checkpoints(methods: Sequence[str], checkpoint: str,
                 raise MethodError(f"checkpoint={checkpoint} is one policy, but {len(learned)} "
                                  f"learned methods {learned} were asked for: give a folder "
                                  "holding " + ", ".join(f"{m}.pt" for m in learned))
-            files[learned[0]] = root if root.is_file() else root / POLICY_FILE
+            files[learned[0]] = {"": root if root.is_file() else root / POLICY_FILE}
         else:
-            for name in learned:
-                files[name] = root / f"{name}.pt"
-                if not files[name].is_file():
-                    raise MethodError(f"method {name!r} needs the checkpoint {files[name]}, which "
-                                     "does not exist")
-        for name, path in files.items():
-            try:
-                _, meta = load_checkpoint(path)
-            except ValueError as err:
-                raise MethodError(f"method {name!r}: {err}") from err
-            check_slot_design(name, path, meta["chain"], slots)
-            _warn_about_world(name, path, meta["world"])
-    return [Method(m, files.get(m)) for m in methods]
+            files = {name: _policies_in(root, name) for name in learned}
+        for name, policies in files.items():
+            for path in policies.values():
+                try:
+                    _, meta = load_checkpoint(path)
+                except ValueError as err:
+                    raise MethodError(f"method {name!r}: {err}") from err
+                check_slot_design(name, path, meta["chain"], slots)
+                _warn_about_world(name, path, meta["world"])
+    return [Method(m, path, label) for m in methods
+            for label, path in files.get(m, {"": None}).items()]
+
+
+def _policies_in(folder: Path, name: str) -> dict[str, Path]:
+    """``name``'s policy files in ``folder``: ``<name>.pt``, else every ``<name>_seed<N>.pt``."""
+    single = folder / f"{name}.pt"
+    if single.is_file():
+        return {"": single}
+    seeds = sorted((int(match["seed"]), path) for path in folder.iterdir()
+                   if (match := SEED_POLICY.fullmatch(path.name)) and match["method"] == name)
+    if not seeds:
+        raise MethodError(f"method {name!r} needs the checkpoint {single}, which does not "
+                         f"exist (nor does any {name}_seed<N>.pt "
+                         "beside it)")
+    return {f"seed{seed}": path for seed, path in seeds}
 
 
 def _warn_about_world(name: str, path: Path, world: dict[str, Any]) -> None:

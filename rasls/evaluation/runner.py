@@ -70,16 +70,20 @@ def episode_tasks(methods: Sequence[Method], scenes: Sequence[Scene], episodes: 
     every method); every episode of the first scene is drawn (:func:`pick_trajectory_plots`)
     and, with ``animations``, recorded for its animation."""
     return [EpisodeTask(method, scene, e, seed + e,
-                        out / TRAJECTORY_FOLDER / f"{method.name}_{scene.name}_{e}.png"
+                        out / TRAJECTORY_FOLDER / f"{_label(method)}_{scene.name}_{e}.png"
                         if scene is scenes[0] else None, animate=animations and scene is scenes[0])
             for scene in scenes for e in range(episodes) for method in methods]
+
+
+def _label(method: Method) -> str:
+    return f"{method.name}_{method.policy}" if method.policy else method.name
 
 
 def fig6_episodes(tasks: Sequence[EpisodeTask], records: Sequence[EpisodeRecord],
                   ) -> dict[str, tuple[EpisodeTask, EpisodeRecord]]:
     """Per method, its first successful drawn episode (on the first scene, as the paper's
     Fig. 6 shows successful explorations), or its first drawn episode when none succeeded."""
-    by_key = {(r.method, r.scene, r.episode): r for r in records}
+    by_key = {record_key(r): r for r in records}
     chosen: dict[str, tuple[EpisodeTask, EpisodeRecord]] = {}
     for task in tasks:  # in episode order
         record = by_key.get(task_key(task))
@@ -146,7 +150,7 @@ def run_task(task: EpisodeTask) -> EpisodeRecord:
     planner = task.method.make_planner(env, task.seed)
     recorder = EpisodeRecorder(env) if task.animate else None
     record = run_episode(env, planner, task.method.name, task.episode, task.seed,
-                         observer=recorder)
+                         observer=recorder, policy=task.method.policy)
     if task.render_png is not None:
         bare_env(env).render_episode(task.render_png, episode_title(record))
     if recorder is not None:
@@ -159,7 +163,8 @@ class EpisodeFailed(RuntimeError):
 
 
 def _describe(task: EpisodeTask) -> str:
-    return f"{task.method.name} on {task.scene.name}, episode {task.episode} (seed {task.seed})"
+    return (f"{_label(task.method)} on {task.scene.name}, episode {task.episode} "
+            f"(seed {task.seed})")
 
 
 def _in_process(tasks: Sequence[EpisodeTask], config: WorldConfig,
@@ -234,7 +239,8 @@ def _evaluate(scenes: Sequence[Scene], methods: Sequence[Method], episodes: int,
     out.mkdir(parents=True, exist_ok=True)
     tasks = episode_tasks(methods, scenes, episodes, seed, out, animations)
     (out / RUN_FILE).write_text(json.dumps({
-        "methods": {m.name: str(m.checkpoint) if m.checkpoint else None for m in methods},
+        "methods": {name: [str(m.checkpoint) for m in methods if m.name == name and m.checkpoint]
+                    or None for name in dict.fromkeys(m.name for m in methods)},
         "scenes": [s.name for s in scenes], "episodes_per_scene": episodes, "seed": seed,
         "slam": config.slam.backend, "max_decision_steps": config.episode.max_decision_steps,
         "success_coverage": config.episode.success_coverage, "workers": workers,
@@ -268,7 +274,7 @@ def _evaluate(scenes: Sequence[Scene], methods: Sequence[Method], episodes: int,
             bar.update()
             if records:
                 bar.set_postfix(success=f"{np.mean([r.success for r in records]):.2f}")
-    records.sort(key=lambda r: order[(r.method, r.scene, r.episode)])
+    records.sort(key=lambda r: order[record_key(r)])
     summary = summarise(records, config.episode.max_decision_steps)
     if records:
         (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
@@ -283,5 +289,10 @@ def _evaluate(scenes: Sequence[Scene], methods: Sequence[Method], episodes: int,
     return summary
 
 
-def task_key(task: EpisodeTask) -> tuple[str, str, int]:
-    return task.method.name, task.scene.name, task.episode
+def task_key(task: EpisodeTask) -> tuple[str, str, str, int]:
+    return task.method.name, task.method.policy, task.scene.name, task.episode
+
+
+def record_key(record: EpisodeRecord) -> tuple[str, str, str, int]:
+    """The :func:`task_key` of the task that produced ``record``."""
+    return record.method, record.policy, record.scene, record.episode
