@@ -18,10 +18,10 @@ def make_env(scene: Any = "train", chain: Any = None, procedural: Any = None,
     its fields).
 
     ``scene`` is an embedded split (``"train"``, ``"val"``), ``"test"`` (the generated test
-    offices), ``"procedural"`` (a new generated office every episode, drawn as ``procedural``, a
-    :class:`rasls.scene.procedural.ProceduralConfig` or a mapping of its fields, says), a scene
-    file, a folder of scene files, a :class:`rasls.scene.Scene` or a list of these (see
-    :func:`rasls.scene.resolve.resolve_scenes`).
+    offices), ``"maps"`` (the shipped corridor maps), ``"procedural"`` (a new generated office
+    every episode, drawn as ``procedural``, a :class:`rasls.scene.procedural.ProceduralConfig` or
+    a mapping of its fields, says), a scene file, a folder of scene files, a
+    :class:`rasls.scene.Scene` or a list of these (see :func:`rasls.scene.resolve.resolve_scenes`).
 
     ``seed`` seeds the environment as ``env.set_seed(seed)`` does (the transforms draw no random
     numbers): two environments made with the same seed run the same episodes under the same

@@ -108,7 +108,7 @@ class BenchArgs:
     repeats: int = 200
     """Repetitions of the per-call figures (sensors, rewards, graph)."""
     scene: str = "val"
-    """Scene source; the first scene is measured."""
+    """Scene source (train, val, test, maps, a file or folder); the first scene is measured."""
     seed: int = 0
     """Seed of the environments and networks."""
     training: bool = True

@@ -5,7 +5,8 @@
 
 Keys (``--help`` lists them all, with their defaults):
 
-- ``scenes``: an embedded split (``train``, ``val``), a scene file, a ROS ``map_server`` map
+- ``scenes``: an embedded split (``train``, ``val``), ``test`` (the generated test offices),
+  ``maps`` (the six shipped corridor maps with loops), a scene file, a ROS ``map_server`` map
   YAML, a folder of either, or a PNG/PGM floor plan (with ``resolution``, metres per pixel, and
   optionally ``start=[x,y,yaw]``).
 - ``methods``: any of ``frontier``, ``dude``, ``random`` (baselines) and ``rasls``,
@@ -99,7 +100,7 @@ class EvaluateArgs:
     """The keys of ``python -m rasls.evaluate`` (see the module docstring)."""
 
     scenes: str = "val"
-    """An embedded split, test, a scene file, a map_server YAML, a folder, or a floor-plan image."""
+    """train, val, test, maps, a scene file, a map_server YAML, a folder, or a floor-plan image."""
     methods: list[str] = field(default_factory=lambda: ["frontier"])
     """Any of frontier, dude, random, rasls, no_semantics, ariadne."""
     episodes: int = 1

@@ -46,7 +46,7 @@ class RenderArgs:
     checkpoint: str = ""
     """A learned method's policy file, training run folder or folder of <method>.pt files."""
     scenes: str = "val"
-    """Scene source: train, val, test, a scene file, a map_server YAML or a folder."""
+    """Scene source: train, val, test, maps, a scene file, a map_server YAML or a folder."""
     scene: str = ""
     """The scene of the source to run, by name or index (empty: the first)."""
     seed: int = 0

@@ -1,9 +1,11 @@
-"""Command line for scenes: generate, render and validate ``rasls-scene/1`` files.
+"""Command line for scenes: generate, render and validate ``rasls-scene/1`` files, and write the
+corridor maps.
 
 Usage (``key=value`` arguments, as with Hydra overrides)::
 
     python -m rasls.scenes generate out=<dir> [n=16] [seed=0] [style=train|val|<layout>]
     python -m rasls.scenes styles
+    python -m rasls.scenes maps out=<dir>
     python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
     python -m rasls.scenes validate scene=<file> [min_region_m2=0.5]
 
@@ -43,6 +45,8 @@ usage:
       train and val are the embedded sets' styles, a layout is one of `styles`
   python -m rasls.scenes styles
       print the generator's layout names, one per line
+  python -m rasls.scenes maps out=<dir>
+      write the six corridor maps of scenes=maps (ROS map_server YAML and PNG) into <dir>
   python -m rasls.scenes render scene=<file> out=<png> [resolution_m=0.05]
       draw a scene from above into a PNG file
   python -m rasls.scenes validate scene=<file> [min_region_m2=0.5]
@@ -86,6 +90,17 @@ class GenerateArgs:
 @dataclass
 class StylesArgs:
     """``styles`` takes no keys."""
+
+
+@dataclass
+class MapsArgs:
+    """Keys of ``maps``."""
+
+    out: str = REQUIRED
+    """Folder the maps are written to: <layout>.yaml and <layout>.png for each layout."""
+
+    def __post_init__(self) -> None:
+        require_non_empty(self, "out")
 
 
 @dataclass
@@ -148,6 +163,15 @@ def _styles(args: StylesArgs) -> int:
     return EXIT_OK
 
 
+def _maps(args: MapsArgs) -> int:
+    from rasls.scene.corridor_maps import MAP_RESOLUTION_M, MAP_SET_SEED, write_map_set
+
+    paths = write_map_set(args.out)
+    print(f"wrote {len(paths)} corridor maps (seed {MAP_SET_SEED}, {MAP_RESOLUTION_M} m per "
+          f"pixel) to {args.out}: {', '.join(p.stem for p in paths)}")
+    return EXIT_OK
+
+
 def _render(args: RenderArgs) -> int:
     from rasls.scene.formats import load_scene
     from rasls.scene.render import render_scene  # matplotlib loads only when drawing
@@ -203,6 +227,7 @@ def summary(scene: Scene, explorable_m2: float, free_m2: float) -> str:
 _COMMANDS: dict[str, tuple[type, Callable[[Any], int]]] = {
     "generate": (GenerateArgs, _generate),
     "styles": (StylesArgs, _styles),
+    "maps": (MapsArgs, _maps),
     "render": (RenderArgs, _render),
     "validate": (ValidateArgs, _validate),
 }

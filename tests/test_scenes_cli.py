@@ -153,6 +153,8 @@ def test_render_refuses_a_bad_scene(bad_scene: Path, tmp_path: Path,
     (["generate", "out=x", "n=0"], "n = 0: must be an integer >= 1"),
     (["generate", "out=x", "seed=-1"], "seed = -1: must be an integer >= 0"),
     (["generate", "out=x", "style=test"], "known styles: train, val"),
+    (["maps"], "maps: out: missing (a value is required)"),
+    (["maps", "out=x", "seed=1"], "maps: seed: unknown key; known keys here: out"),
 ])
 def test_usage_errors_exit_with_2(argv: list[str], words: str,
                                   capsys: pytest.CaptureFixture) -> None:

@@ -1,5 +1,5 @@
 # The environment each collector worker builds with rasls.make_env.
-train_scenes: procedural   # a new generated office every episode; or train, val, test, a file or folder
+train_scenes: procedural   # a new generated office every episode; or train, val, test, maps, a file or folder
 eval_scenes: val
 # What `procedural` draws (rasls.scene.procedural.ProceduralConfig): layout names (python -m
 # rasls.scenes styles), outer sides in metres (6 up to mapping.map_size_m), furniture density in [0, 1].

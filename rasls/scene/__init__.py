@@ -1,8 +1,14 @@
 """Scenes: the ``rasls-scene/1`` format, loading and validation, generation (layouts, the
-procedural per-episode source, the test offices), scene sources, rasters, rendering, and
-occupancy images (ROS ``map_server`` maps, floor plans) as scenes."""
+procedural per-episode source, the test offices, the corridor maps), scene sources, rasters,
+rendering, and occupancy images (ROS ``map_server`` maps, floor plans) as scenes."""
 
-from rasls.scene.embedded import embedded_scene_paths, generate_embedded, load_embedded
+from rasls.scene.embedded import (
+    embedded_map_paths,
+    embedded_scene_paths,
+    generate_embedded,
+    load_embedded,
+    load_embedded_maps,
+)
 from rasls.scene.formats import load_scene
 from rasls.scene.generator import OfficeGeneratorConfig, generate_office
 from rasls.scene.loader import save_scene, scene_from_dict, scene_to_dict
@@ -53,11 +59,13 @@ __all__ = [
     "SceneSource",
     "Wall",
     "check_scene",
+    "embedded_map_paths",
     "embedded_scene_paths",
     "generate_embedded",
     "generate_office",
     "generate_test_offices",
     "load_embedded",
+    "load_embedded_maps",
     "load_map_yaml",
     "load_occupancy_image",
     "load_scene",

@@ -1,8 +1,10 @@
 """Scene sources by name: what ``scenes=...`` and ``rasls.make_env(scene)`` accept.
 
 The names are the embedded splits (``train``, ``val``), ``test`` (generated test offices on seeds
-training never draws) and ``procedural`` (a new generated office per episode); anything else is a
-path: a scene file, a ``map_server`` YAML, an image with a resolution, or a folder.
+training never draws), ``maps`` (the six shipped corridor maps with loops, ROS ``map_server``
+maps drawn by :mod:`rasls.scene.corridor_maps`) and ``procedural`` (a new generated office per
+episode); anything else is a path: a scene file, a ``map_server`` YAML, an image with a
+resolution, or a folder.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from rasls.scene.embedded import SPLITS, load_embedded
+from rasls.scene.embedded import MAPS, SPLITS, load_embedded, load_embedded_maps
 from rasls.scene.formats import load_scene
 from rasls.scene.model import Scene
 from rasls.scene.occupancy_image import IMAGE_SUFFIXES, load_occupancy_image
@@ -21,7 +23,7 @@ PROCEDURAL = "procedural"
 """The name of the source that generates a new office for every episode."""
 TEST = "test"
 """The name of the generated test offices."""
-SCENE_SET_NAMES: tuple[str, ...] = (*SPLITS, TEST, PROCEDURAL)
+SCENE_SET_NAMES: tuple[str, ...] = (*SPLITS, TEST, MAPS, PROCEDURAL)
 """Every scene source that is a name rather than a path."""
 
 
@@ -31,7 +33,8 @@ def resolve_scenes(scenes: str | Path | Scene | ProceduralScenes | Sequence[Scen
                    procedural: ProceduralConfig | Mapping[str, Any] | None = None,
                    ) -> list[Scene] | ProceduralScenes:
     """Scenes from a split name of the embedded set (``"train"``, ``"val"``), ``"test"`` (the
-    generated test offices, :func:`~rasls.scene.procedural.generate_test_offices`), a file, a
+    generated test offices, :func:`~rasls.scene.procedural.generate_test_offices`), ``"maps"``
+    (the shipped corridor maps, :func:`~rasls.scene.embedded.load_embedded_maps`), a file, a
     folder of ``.yaml`` scene files, a :class:`Scene`, or a list of any of these; or, for
     ``"procedural"``, the endless source of a new generated office per episode
     (:class:`~rasls.scene.procedural.ProceduralScenes` configured by ``procedural``, a
@@ -62,6 +65,8 @@ def resolve_scenes(scenes: str | Path | Scene | ProceduralScenes | Sequence[Scen
         return load_embedded(scenes)
     if isinstance(scenes, str) and scenes == TEST:
         return generate_test_offices()
+    if isinstance(scenes, str) and scenes == MAPS:
+        return load_embedded_maps()
     if isinstance(scenes, (str, Path)):
         path = Path(scenes)
         if path.is_dir():

@@ -45,7 +45,7 @@ class CompareArgs:
     policies: list[str] = field(default_factory=list)
     """Policy files (``policy.pt`` of a run, or ``policies/<method>.pt``)."""
     scenes: str = "val"
-    """Scenes: an embedded split, test, a scene file or folder."""
+    """Scenes: an embedded split, test, maps, a scene file or folder."""
     episodes: int = 3
     """Episodes per scene; episode e of a scene is seeded seed + e for every method."""
     max_steps: int = 32

@@ -52,7 +52,7 @@ class SlotDesignArgs:
     far_separation_m: float = 1.5
     """Least distance between two far targets, metres (every design)."""
     scenes: str = "val"
-    """Scenes: an embedded split, test, a scene file or folder."""
+    """Scenes: an embedded split, test, maps, a scene file or folder."""
     episodes: int = 2
     """Episodes per scene; episode e of a scene is seeded seed + e for every design and rule."""
     max_steps: int = 32
