@@ -553,8 +553,11 @@ class SlamConfig:
     """Loop-closure candidates: earlier keyframes whose estimate lies within this distance..."""
     loop_min_keyframe_gap: int = 20
     """...and at least this many keyframes back."""
-    loop_interval_keyframes: int = 10
-    """At most one loop-closure attempt every this many keyframes (the search costs time)."""
+    loop_interval_keyframes: int = 5
+    """At most one loop-closure attempt every this many keyframes (the search costs time). Under
+    the realistic profile, 5 instead of 10 took the SLAM suite's median trajectory error from
+    0.051 to 0.048 m (episode seed 0) and from 0.059 to 0.047 m (seed 1), its worst from 0.122 to
+    0.106 m and from 0.107 to 0.103 m, with no false closure in either."""
     loop_submap_keyframes: int = 2
     """A candidate is matched on its scan and this many neighbouring keyframe scans each side..."""
     loop_submap_radius_m: float = 1.0
