@@ -63,7 +63,8 @@ and camera at their configured rates during motion, all in one process on one th
   with the oracle: ``ate_median_m``, ``ate_max_m``, ``map_accuracy_min``, ``loop_closures``,
   ``false_loop_closures`` (off the truth by more than 0.3 m or 10 degrees),
   ``decision_step_ratio`` (pose graph / oracle) and a row per office (see
-  :mod:`rasls.slam_suite`);
+  :mod:`rasls.slam_suite`); ``slam_suite_scenes=maps`` (or any scene source) explores those
+  scenes instead, e.g. the corridor maps with loops;
 - ``diffmap_reward_ms``: the differential-map filter (``filter_new_area``) on the beliefs before and
   after one decision step, cropped to 300 x 300 cells;
 - ``explorable_area_ms``: the coverage denominator of the bench scene worked out afresh from its
@@ -125,6 +126,9 @@ class BenchArgs:
     """The SLAM suite: frontier exploration with the pose graph over many offices (minutes)."""
     slam_suite_offices: int = 14
     """Offices of the SLAM suite (the first of every layout large, then medium; 1 to 14)."""
+    slam_suite_scenes: str = ""
+    """Scenes the SLAM suite explores instead of its generated offices (a scene set such as
+    maps, a folder, a scene file or a map_server YAML); empty: the generated offices."""
     world: WorldConfig = dataclasses.field(default_factory=WorldConfig)
 
     def __post_init__(self) -> None:
@@ -555,6 +559,8 @@ def _rounded(value: object) -> object:
 def main(args: BenchArgs) -> int:
     try:
         scene = resolve_scenes(args.scene)[0]
+        suite_scenes = (resolve_scenes(args.slam_suite_scenes)
+                        if args.slam_suite and args.slam_suite_scenes else None)
     except ValueError as err:
         print(f"rasls.bench: {err}", file=sys.stderr)
         return EXIT_USAGE
@@ -582,7 +588,8 @@ def main(args: BenchArgs) -> int:
         figures.update(slam_figures(keyframes=300, seed=args.seed))
         figures["slam_decision_step"] = decision_step_figures(steps=8, seed=args.seed)
     if args.slam_suite:
-        figures["slam_suite"] = slam_suite_figures(args.slam_suite_offices, args.seed, config)
+        figures["slam_suite"] = slam_suite_figures(args.slam_suite_offices, args.seed, config,
+                                                   scenes=suite_scenes)
     if args.training:
         figures.update(training_figures(scene, config, args.steps, args.seed,
                                         max(5, args.repeats // 10), args.collector,

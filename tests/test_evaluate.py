@@ -111,7 +111,7 @@ def test_command_line_refuses_bad_input(argv, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv", [["repeats=0"], ["steps=0"], ["world.camera.width_px=7"],
-                                  ["x=1"]])
+                                  ["x=1"], ["slam_suite=true", "slam_suite_scenes=no/such/map"]])
 def test_bench_refuses_bad_input(argv, capsys):
     assert bench_main(argv) == 2
     assert "rasls.bench:" in capsys.readouterr().err

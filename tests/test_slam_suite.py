@@ -174,6 +174,24 @@ def test_suite_figures_on_a_tiny_office():
     assert figures["decision_step_ratio"] > 0
 
 
+def test_the_suite_explores_the_corridor_maps_when_asked(monkeypatch, capsys):
+    import json
+
+    from rasls import bench
+
+    explored = []
+
+    def fake_suite(offices, seed, config, scenes=None):  # the bench's call, without exploring
+        explored.extend(scene.name for scene in scenes)
+        return {"ate_median_m": 0.0}
+
+    monkeypatch.setattr(bench, "slam_suite_figures", fake_suite)
+    assert bench.main(["slam_suite=true", "slam_suite_scenes=maps", "environment=false",
+                       "training=false", "slam=false", "collector=false"]) == 0
+    assert len(explored) == 6 and "ring_rooms" in explored
+    assert json.loads(capsys.readouterr().out)["slam_suite"] == {"ate_median_m": 0.0}
+
+
 @pytest.mark.slow
 def test_explore_a_large_suite_office_within_the_targets():
     scene = suite_offices(1)[0]
