@@ -499,6 +499,22 @@ class SlamConfig:
     at 1.6 mm and 0.6 mrad)."""
     match_coarse_points: int = 120
     """At most this many scan points (evenly strided) score the coarse search."""
+    match_prior_weight: float = 0.003
+    """Weight of the motion prior of keyframe matches (0: none;
+    :class:`rasls.mapping.scan_matching.SearchWindow`): a candidate pose's mean likelihood is
+    lowered by this times its squared offset from the odometry prediction in units of
+    ``match_prior_sigma_xy_m`` and ``match_prior_sigma_yaw_rad`` (halved), so that along a
+    featureless corridor the match keeps the odometry instead of sliding within the window.
+    Under the realistic profile, nearest-frontier exploration of the six corridor maps
+    (``scenes=maps``) had a median trajectory error of 0.247 m without it (worst 0.444 m, one
+    false closure) and 0.068 m with 0.003 (worst 0.321 m, none); with episode seed 1, 0.160 and
+    0.078 m. On the SLAM suite's offices the median went 0.048 -> 0.045 m (seed 1: 0.047 ->
+    0.040 m). 0.01 and 0.05 pinned the match too hard (suite median 0.061 m; maps 0.092 and
+    0.172 m), 0.001 too little (maps 0.091 m, two false closures)."""
+    match_prior_sigma_xy_m: float = 0.015
+    """Width in x and y of that prior: the odometry's error between keyframes (metres)."""
+    match_prior_sigma_yaw_rad: float = 0.01
+    """Width in yaw of that prior (radians)."""
     match_max_gap_m: float = 0.2
     """Keyframe scans are drawn into the maps they are matched on as polylines: consecutive
     returns at most this far apart are joined (a larger gap is a depth jump)."""
@@ -627,12 +643,13 @@ class SlamConfig:
                          "match_sigma_xy_m", "match_sigma_yaw_rad", "odometry_sigma_xy_m",
                          "odometry_sigma_yaw_rad", "loop_sigma_xy_m", "loop_sigma_yaw_rad",
                          "loop_robust_k", "relinearize_threshold",
-                         "loop_submap_radius_m", "match_covariance_step_m")
+                         "loop_submap_radius_m", "match_covariance_step_m",
+                         "match_prior_sigma_xy_m", "match_prior_sigma_yaw_rad")
         require_non_negative(self, "match_window_xy_m", "match_window_yaw_rad",
                              "match_range_noise_std_m", "match_range_noise_fraction",
                              "loop_window_xy_m", "loop_window_yaw_rad", "redraw_tolerance_m",
                              "local_map_reuse_margin_m", "local_map_reuse_distance_m",
-                             "redraw_tolerance_rad")
+                             "redraw_tolerance_rad", "match_prior_weight")
         require_unit_interval(self, "min_match_quality", "loop_min_quality")
         for name in ("match_window_yaw_rad", "loop_window_yaw_rad"):
             require(getattr(self, name) < math.pi, "SlamConfig", name, "must be below pi",

@@ -184,6 +184,50 @@ def test_scan_matcher_recovers_a_known_offset(offset):
     assert result.correction == pytest.approx(-np.array(offset), abs=0.006)
 
 
+def _corridor_scan(pose: np.ndarray, width_m: float = 1.6, max_range_m: float = 3.5,
+                   n: int = 360) -> LidarScan:
+    """A scan of an endless corridor between the walls ``y = 0`` and ``y = width_m``: nothing
+    in it fixes a position along ``x``."""
+    angles = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    dy = np.sin(angles + pose[2])
+    with np.errstate(divide="ignore"):
+        t = np.where(dy > 0, (width_m - pose[1]) / dy, -pose[1] / dy)
+    return LidarScan(np.where(t <= max_range_m, t, np.inf), angles, max_range_m)
+
+
+def test_the_motion_prior_keeps_the_prediction_along_a_corridor():
+    """Along a featureless corridor the match keeps the prediction's x with the motion prior,
+    and corrects y (across the corridor, where the walls pin it) with or without it."""
+    map_poses = [np.array([x, 0.8, 0.0]) for x in (-2.0, 0.0, 2.0, 4.0)]
+    reference = np.vstack([transform_points(pose, densify_scan(_corridor_scan(pose), 0.2, 0.025))
+                           for pose in map_poses])
+    field = LikelihoodField.from_points(reference, ((-6.0, -0.5), (8.0, 2.1)), 0.025, 0.05)
+    true_pose = np.array([0.3, 0.7, 0.0])
+    scan = scan_points(_corridor_scan(true_pose))
+    prediction = true_pose + np.array([0.04, 0.03, 0.0])
+    with_prior = match_scan(field, scan, prediction,
+                            SearchWindow(0.05, 0.08, 0.05, 0.02, 5, prior_weight=0.003), 0.075)
+    without = match_scan(field, scan, prediction, SearchWindow(0.05, 0.08, 0.05, 0.02, 5), 0.075)
+    # Without it the match slides along the sampling ripple of the walls (2.7 cm here).
+    assert abs(with_prior.pose[0] - prediction[0]) < 0.005
+    assert abs(without.pose[0] - prediction[0]) > 3 * abs(with_prior.pose[0] - prediction[0])
+    assert without.pose[1] == pytest.approx(true_pose[1], abs=0.003)
+    assert with_prior.pose[1] == pytest.approx(true_pose[1], abs=0.003)
+    assert abs(with_prior.pose[2]) < math.radians(0.2)
+    # A strong prior outweighs the walls too: it holds y near the prediction.
+    pinned = match_scan(field, scan, prediction,
+                        SearchWindow(0.05, 0.08, 0.05, 0.02, 5, prior_weight=10.0), 0.075)
+    assert abs(pinned.pose[1] - prediction[1]) < abs(with_prior.pose[1] - prediction[1])
+
+
+@pytest.mark.parametrize(("field_name", "value"), [("prior_weight", -1.0),
+                                                   ("prior_sigma_xy_m", 0.0),
+                                                   ("prior_sigma_yaw_rad", -0.1)])
+def test_search_window_refuses_a_bad_prior(field_name, value):
+    with pytest.raises(ValueError, match=f"SearchWindow.{field_name}"):
+        SearchWindow(0.05, 0.08, 0.05, 0.02, **{field_name: value})
+
+
 def test_scan_matcher_on_an_occupancy_grid():
     """``LikelihoodField.from_hits`` matches on occupied cells (a belief map's)."""
     hits = np.zeros((90, 110), dtype=bool)  # 5 cm cells over [0, 5.5] x [0, 4.5]

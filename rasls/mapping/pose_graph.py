@@ -123,7 +123,9 @@ class PoseGraphSlam(SlamBackend):
         self.slam_config = cfg
         self.window = SearchWindow(cfg.match_window_xy_m, cfg.match_window_yaw_rad,
                                    cfg.match_step_xy_m, cfg.match_step_yaw_rad,
-                                   cfg.match_refine_levels, cfg.match_coarse_points)
+                                   cfg.match_refine_levels, cfg.match_coarse_points,
+                                   cfg.match_prior_weight, cfg.match_prior_sigma_xy_m,
+                                   cfg.match_prior_sigma_yaw_rad)
         self.loop_window = SearchWindow(cfg.loop_window_xy_m, cfg.loop_window_yaw_rad,
                                         cfg.loop_step_xy_m, cfg.loop_step_yaw_rad,
                                         cfg.match_refine_levels, cfg.match_coarse_points)

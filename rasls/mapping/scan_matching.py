@@ -38,6 +38,8 @@ REFINE_HALF_STEPS = 1
 the previous step either side, so that all levels together reach about one coarse step."""
 FIELD_CUTOFF = 18.0
 """The likelihood is 0 beyond ``d² / (2 sigma²) = 18`` (6 sigma, below 2e-8)."""
+NO_PRIOR = np.zeros(5)
+"""The search kernel's ``prior`` argument for a search without a motion prior."""
 _STEP_EPS = 1e-9
 """Slack when counting how many steps fit in a window (a window of exactly k steps holds k)."""
 
@@ -353,6 +355,14 @@ class SearchWindow:
         refine_levels: finer levels after the coarse grid, each halving the steps.
         coarse_points: at most this many scan points (evenly strided) score the coarse grid;
             the refinement levels use them all.
+        prior_weight: weight of the motion prior (0: none). A candidate's mean likelihood is
+            lowered by ``prior_weight * (|d_xy|² / (2 prior_sigma_xy_m²) + d_yaw² /
+            (2 prior_sigma_yaw_rad²))``, ``d`` its offset from the prediction: where the map
+            does not pin the pose (along a featureless corridor) the match then stays at the
+            prediction instead of wandering within the window, and where it does, the
+            likelihood's slope outweighs the prior (as the motion prior of Olson's
+            correlative scan matching).
+        prior_sigma_xy_m, prior_sigma_yaw_rad: the prior's widths (the prediction's error).
     """
 
     xy_m: float
@@ -361,6 +371,9 @@ class SearchWindow:
     step_yaw_rad: float
     refine_levels: int = 4
     coarse_points: int = 120
+    prior_weight: float = 0.0
+    prior_sigma_xy_m: float = 0.015
+    prior_sigma_yaw_rad: float = 0.01
 
     def __post_init__(self) -> None:
         for name in ("xy_m", "yaw_rad"):
@@ -374,6 +387,18 @@ class SearchWindow:
             raise ValueError(f"SearchWindow.refine_levels must be >= 0, got {self.refine_levels}")
         if self.coarse_points < 1:
             raise ValueError(f"SearchWindow.coarse_points must be >= 1, got {self.coarse_points}")
+        if not self.prior_weight >= 0:
+            raise ValueError(f"SearchWindow.prior_weight must be >= 0, got {self.prior_weight}")
+        for name in ("prior_sigma_xy_m", "prior_sigma_yaw_rad"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"SearchWindow.{name} must be positive, got "
+                                 f"{getattr(self, name)}")
+
+    def prior_coefficients(self) -> tuple[float, float]:
+        """``(a_xy, a_yaw)``: the prior lowers a candidate's mean likelihood by
+        ``a_xy |d_xy|² + a_yaw d_yaw²``."""
+        return (self.prior_weight / (2.0 * self.prior_sigma_xy_m**2),
+                self.prior_weight / (2.0 * self.prior_sigma_yaw_rad**2))
 
     @property
     def reach_m(self) -> float:
@@ -415,10 +440,13 @@ def _search_kernel(likelihood: np.ndarray, labels: np.ndarray, hit_xy: np.ndarra
                    origin_x: float, origin_y: float, res: float, inv_two_sigma2: float,
                    px: np.ndarray, py: np.ndarray, pw: np.ndarray, cx: float, cy: float,
                    cyaw: float, n_xy: int, n_yaw: int, step_cells: int, step_xy: float,
-                   step_yaw: float, exact: bool) -> tuple[float, float, float, float]:
+                   step_yaw: float, exact: bool, prior: np.ndarray,
+                   ) -> tuple[float, float, float, float]:
     """Best ``(x, y, yaw, summed likelihood)`` over the candidates ``c + i * step`` for
     ``i in -n..n`` per axis, point ``p``'s likelihood weighted by ``pw[p]``; ties go to the
-    candidate nearest the centre.
+    candidate nearest the centre. ``prior`` is ``(x, y, yaw, a_xy, a_yaw)``: each candidate's sum
+    is lowered by ``sum(pw) * (a_xy |d_xy|² + a_yaw d_yaw²)``, ``d`` its offset from
+    ``(x, y, yaw)`` (:meth:`SearchWindow.prior_coefficients`; zeros: no prior).
 
     ``exact=False`` (the coarse grid) reads ``likelihood`` at the cell of each point and moves
     the points by ``i * step_cells`` whole cells (``step_xy`` is then ``step_cells`` cells).
@@ -430,13 +458,20 @@ def _search_kernel(likelihood: np.ndarray, labels: np.ndarray, hit_xy: np.ndarra
     n = px.shape[0]
     gx = np.empty(n)
     gy = np.empty(n)
-    best = -1.0
+    best = -np.inf
     best_d2 = np.inf
     bx, by, byaw = cx, cy, cyaw
+    weight_sum = 0.0
+    for p in range(n):
+        weight_sum += pw[p]
+    a_xy = prior[3] * weight_sum
+    a_yaw = prior[4] * weight_sum
     for k in range(-n_yaw, n_yaw + 1):
         yaw = cyaw + k * step_yaw
         c = math.cos(yaw)
         s = math.sin(yaw)
+        dyaw = yaw - prior[2]
+        yaw_penalty = a_yaw * dyaw * dyaw
         for p in range(n):  # the points at this yaw, relative to the field's corner, metres
             gx[p] = c * px[p] - s * py[p] + cx - origin_x
             gy[p] = s * px[p] + c * py[p] + cy - origin_y
@@ -466,6 +501,10 @@ def _search_kernel(likelihood: np.ndarray, labels: np.ndarray, hit_xy: np.ndarra
                         row = math.floor(gy[p] * inv_res) + orow
                         if 0 <= col < w and 0 <= row < h:
                             total += pw[p] * likelihood[row, col]
+                if a_xy > 0.0 or yaw_penalty > 0.0:
+                    ddx = cx + i * step_xy - prior[0]
+                    ddy = cy + j * step_xy - prior[1]
+                    total -= a_xy * (ddx * ddx + ddy * ddy) + yaw_penalty
                 d2 = float(i * i + j * j) + float(k * k)
                 if total > best or (total == best and d2 < best_d2):
                     best = total
@@ -522,15 +561,16 @@ def match_scan(field: LikelihoodField, points_xy: np.ndarray, prediction_xyyaw: 
     stride = max(1, math.ceil(n / window.coarse_points))
     head = (field.likelihood, field.labels, field.hit_xy, field.origin_x_m, field.origin_y_m,
             res, 0.5 / field.sigma_m**2)
+    prior = np.array([*prediction, *window.prior_coefficients()])
     x, y, yaw, _ = _search_kernel(*head, px[::stride].copy(), py[::stride].copy(),
                                   pw[::stride].copy(), prediction[0], prediction[1],
                                   prediction[2], n_xy, n_yaw,
-                                  step_cells, step_xy, step_yaw, False)
+                                  step_cells, step_xy, step_yaw, False, prior)
     for _ in range(window.refine_levels):
         step_xy /= 2.0
         step_yaw /= 2.0
         x, y, yaw, _ = _search_kernel(*head, px, py, pw, x, y, yaw, REFINE_HALF_STEPS,
-                                      REFINE_HALF_STEPS, 0, step_xy, step_yaw, True)
+                                      REFINE_HALF_STEPS, 0, step_xy, step_yaw, True, prior)
     pose = np.array([x, y, wrap_angle(yaw)])
     placed = transform_points(pose, points)
     distance = field.distance_at(placed)
@@ -594,8 +634,7 @@ def score_curvature(field: LikelihoodField, points_xy: np.ndarray, pose_xyyaw: n
 
     def score(dx: float, dy: float) -> float:
         return _search_kernel(*head, px, py, np.ones(len(px)), pose[0] + dx, pose[1] + dy,
-                              pose[2], 0, 0, 0,
-                              step_m, step_m, True)[3]
+                              pose[2], 0, 0, 0, step_m, step_m, True, NO_PRIOR)[3]
 
     h = float(step_m)
     centre = score(0.0, 0.0)
