@@ -468,6 +468,23 @@ def test_far_targets_are_the_most_useful_reachable_nodes_spread_apart():
     np.testing.assert_allclose(out["action"].numpy(), xy[35])
 
 
+def test_far_targets_lead_out_of_a_pocket_that_no_edge_leaves():
+    """From inside the pocket no edge leads anywhere; the far targets then come from the real
+    nearest-neighbour links (the navigator plans around the walls), the most useful first,
+    instead of leaving the policy no way out."""
+    grid, belief = open_corner_office()
+    kwargs = dict(lattice_shape=(6, 6), k=4, sensor_range_m=1.0, unknown_gap_cells=0)
+    reach = GraphAugmentation(grid, far_slots=2, far_separation_m=1.5, **kwargs)
+    g = reach.graph_observation(belief, np.array([2.5, 3.5, 0.0]))
+    nodes, mask = g[K.ACTION_NODES].tolist(), g[K.ACTION_MASK].tolist()
+    assert int(g[K.CURRENT_NODE]) == 20
+    assert not g[K.NEIGHBOR_MASK][20].any()            # no edge leaves the pocket
+    assert mask == [False, False, True, True]          # but both far slots are filled
+    utility = g[K.NODE_UTILITY].numpy()
+    assert nodes[2] == 35 and utility[35] == utility.max()
+    assert 20 not in nodes[2:] and all(utility[n] > 0 for n in nodes[2:])
+
+
 def test_far_slots_stay_empty_without_useful_nodes_and_are_validated():
     grid, belief = open_corner_office()
     belief[belief == UNKNOWN] = OCCUPIED  # no frontier anywhere

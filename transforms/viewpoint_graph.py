@@ -542,16 +542,25 @@ class ViewpointGraph:
         first (ties: nearer along the graph, then lower index), each at least
         ``far_separation_m`` from those before it. Candidates are active nodes with utility
         above 0 that a path of edges leads to from ``current`` and that lie beyond its farthest
-        real nearest slot (which the nearest slots cover)."""
-        distance = np.empty(self.num_nodes, dtype=np.float64)
-        graph_distance_kernel(self._node_xy, self._neighbors, self._edge, current, distance)
+        real nearest slot (which the nearest slots cover).
+
+        When no such node is led to by edges (the current node's edges close a pocket: a door
+        that no straight segment between two lattice nodes passes through, for one), the
+        candidates are those a path of real nearest-neighbour links leads to, collisions
+        unchecked, as for the nearest slots when none is valid: the navigator plans around what
+        lies between, and without this a policy in such a pocket could never leave it."""
         xy = self._node_xy
         near = self.k - self.far_slots
         ring = self._neighbors[current, :near][self._real[current, :near]]
         reach2 = float(((xy[ring] - xy[current]) ** 2).sum(axis=1).max()) if ring.size else 0.0
         away2 = ((xy - xy[current]) ** 2).sum(axis=1)
-        candidates = np.flatnonzero(active & (utility > 0) & np.isfinite(distance)
-                                    & (away2 > reach2 * (1 + 1e-9)))
+        useful_far = active & (utility > 0) & (away2 > reach2 * (1 + 1e-9))
+        distance = np.empty(self.num_nodes, dtype=np.float64)
+        for links in (self._edge, self._real):
+            graph_distance_kernel(xy, self._neighbors, links, current, distance)
+            candidates = np.flatnonzero(useful_far & np.isfinite(distance))
+            if candidates.size:
+                break
         order = candidates[np.lexsort((candidates, distance[candidates],
                                        -utility[candidates]))]
         picked: list[int] = []
