@@ -124,11 +124,12 @@ def test_a_policy_file_holding_pickled_objects_is_refused_by_name(tmp_path):
 
 
 SHIPPED_POLICIES = sorted([*(ROOT / "policies").glob("*.pt"),
+                           *(ROOT / "policies" / "seeds").glob("*.pt"),
                            *(ROOT / "docs" / "training").glob("*/policy.pt")])
 
 
 def test_the_shipped_policy_files_are_found():
-    assert len(SHIPPED_POLICIES) >= 4
+    assert len(SHIPPED_POLICIES) >= 6
 
 
 @pytest.mark.parametrize("path", SHIPPED_POLICIES, ids=lambda p: p.parent.name + "/" + p.name)
