@@ -4,10 +4,12 @@ scripted environments the transform tests run in."""
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import pytest
 import torch
+from hypothesis import settings
 from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
@@ -15,6 +17,13 @@ from torchrl.envs import EnvBase
 from rasls.config import DetectorConfig, LidarConfig, world_profile
 from rasls.mapping.cells import FREE, OCCUPIED
 from rasls.scene.model import RobotStart, Scene, SceneObject, Wall
+
+# The property tests draw the same examples on every run (``derandomize``), so that the suite's
+# verdict on a commit does not depend on the luck of the draw; set HYPOTHESIS_PROFILE=explore to
+# search new examples (a failure found that way goes into the test as an ``@example``).
+settings.register_profile("repeatable", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 
 
 def composed(overrides: list[str]) -> dict:

@@ -7,7 +7,7 @@ import math
 import cv2
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from rasls.config import MappingConfig
@@ -376,6 +376,7 @@ def test_min_observations_needs_repeated_coverage() -> None:
 @settings(max_examples=60, deadline=None)
 @given(cx=st.floats(0.3, 1.7), cy=st.floats(0.3, 1.7), yaw=st.floats(-3.2, 3.2),
        length=st.floats(0.02, 0.9), width=st.floats(0.02, 0.6))
+@example(cx=0.875, cy=0.3125, yaw=1.21875, length=0.875, width=0.0625)
 def test_property_footprint_covers_inside_centres_and_stays_near(cx, cy, yaw, length, width):
     res = 0.05
     grid = GridGeometry(0.0, 0.0, res, 40, 40)
@@ -392,7 +393,10 @@ def test_property_footprint_covers_inside_centres_and_stays_near(cx, cy, yaw, le
                        for px, py in zip(x.ravel(), y.ravel(), strict=True)]).reshape(mask.shape)
     # Every centre inside by more than the rasteriser's rounding (half a cell, slanted) is covered.
     assert mask[signed > res * math.sqrt(0.5)].all()
-    assert (signed[mask] >= -res * math.sqrt(2)).all()  # nothing farther than a cell diagonal
+    # Nothing farther than two cells. OpenCV's fill also marks the cells its edge lines pass
+    # through; for a long, thin, slanted footprint (the example above, 6 cm wide) that reaches a
+    # centre 1.49 cells outside, where 400 random footprints stayed within 1.16.
+    assert (signed[mask] >= -2 * res).all()
 
 
 # ---------------------------------------------------------------- SLAM interface
