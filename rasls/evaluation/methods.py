@@ -96,11 +96,6 @@ SEED_POLICY = re.compile(r"(?P<method>.+)_seed(?P<seed>\d+)\.pt")
 """File name of one training seed's policy of a learned method: ``<method>_seed<N>.pt``."""
 
 
-def seed_policy_name(method: str, seed: int) -> str:
-    """The file name of training seed ``seed``'s policy of ``method`` (:data:`SEED_POLICY`)."""
-    return f"{method}_seed{seed}.pt"
-
-
 @dataclass(frozen=True)
 class Method:
     """One method to evaluate: its name and, for a learned method, its policy file and, when the
@@ -118,6 +113,11 @@ class Method:
             raise MethodError(f"method {self.name!r} is a learned policy and needs a checkpoint "
                              f"(checkpoint=<{self.name}.pt, a run folder or a folder holding "
                              f"{self.name}.pt>)")
+
+    @property
+    def label(self) -> str:
+        """The method's name, with its policy's label when it has one (``rasls_seed2``)."""
+        return f"{self.name}_{self.policy}" if self.policy else self.name
 
     @property
     def learned(self) -> bool:
@@ -243,8 +243,7 @@ def _policies_in(folder: Path, name: str) -> dict[str, Path]:
                    if (match := SEED_POLICY.fullmatch(path.name)) and match["method"] == name)
     if not seeds:
         raise MethodError(f"method {name!r} needs the checkpoint {single}, which does not "
-                         f"exist (nor does any {name}_seed<N>.pt "
-                         "beside it)")
+                         f"exist (nor does any {name}_seed<N>.pt beside it)")
     return {f"seed{seed}": path for seed, path in seeds}
 
 

@@ -70,13 +70,9 @@ def episode_tasks(methods: Sequence[Method], scenes: Sequence[Scene], episodes: 
     every method); every episode of the first scene is drawn (:func:`pick_trajectory_plots`)
     and, with ``animations``, recorded for its animation."""
     return [EpisodeTask(method, scene, e, seed + e,
-                        out / TRAJECTORY_FOLDER / f"{_label(method)}_{scene.name}_{e}.png"
+                        out / TRAJECTORY_FOLDER / f"{method.label}_{scene.name}_{e}.png"
                         if scene is scenes[0] else None, animate=animations and scene is scenes[0])
             for scene in scenes for e in range(episodes) for method in methods]
-
-
-def _label(method: Method) -> str:
-    return f"{method.name}_{method.policy}" if method.policy else method.name
 
 
 def fig6_episodes(tasks: Sequence[EpisodeTask], records: Sequence[EpisodeRecord],
@@ -163,7 +159,7 @@ class EpisodeFailed(RuntimeError):
 
 
 def _describe(task: EpisodeTask) -> str:
-    return (f"{_label(task.method)} on {task.scene.name}, episode {task.episode} "
+    return (f"{task.method.label} on {task.scene.name}, episode {task.episode} "
             f"(seed {task.seed})")
 
 

@@ -31,6 +31,7 @@ import cv2
 import numba
 import numpy as np
 
+from rasls.config import SlamConfig
 from rasls.mapping.slam import LidarScan, transform_points, wrap_angle
 
 REFINE_HALF_STEPS = 1
@@ -372,8 +373,8 @@ class SearchWindow:
     refine_levels: int = 4
     coarse_points: int = 120
     prior_weight: float = 0.0
-    prior_sigma_xy_m: float = 0.015
-    prior_sigma_yaw_rad: float = 0.01
+    prior_sigma_xy_m: float = SlamConfig.match_prior_sigma_xy_m
+    prior_sigma_yaw_rad: float = SlamConfig.match_prior_sigma_yaw_rad
 
     def __post_init__(self) -> None:
         for name in ("xy_m", "yaw_rad"):
