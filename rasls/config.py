@@ -750,6 +750,16 @@ class WorldConfig:
         return world_profile(name)
 
 
+FAR_ORDERS: tuple[str, ...] = ("mixed", "utility_per_metre", "utility")
+"""Values of :attr:`ChainConfig.far_order`, how the viewpoint graph ranks far targets before
+the separation rule thins them:
+
+- ``utility_per_metre``: frontier cells seen per metre of graph path from the current node (a
+  target across the office must see proportionally more to be offered before a near one);
+- ``utility``: frontier cells seen, wherever the node lies;
+- ``mixed`` (the default): the two in turn, so the slots hold both the cheapest views and the
+  richest ones and the policy weighs the drive against the view."""
+
 SEMANTIC_NORMALIZATIONS: tuple[str, ...] = ("scaled", "log", "index")
 """Values of :attr:`ChainConfig.semantic_normalization` (see
 :data:`rasls.transforms.semantic.NORMALIZATIONS`)."""
@@ -771,6 +781,10 @@ class ChainConfig:
     slot a nearest neighbour (the ``paper`` chain)."""
     far_separation_m: float = 1.5
     """Least distance between two far targets, metres."""
+    far_order: str = "mixed"
+    """How far targets are ranked (:data:`FAR_ORDERS`): ``mixed`` (the default),
+    ``utility_per_metre`` or ``utility`` (the design the first reach-slot policies trained
+    on)."""
     utility_scale: float = 100.0
     """Frontier cells that make a node's utility feature 1."""
     visited_radius_m: float = 0.5
@@ -783,8 +797,11 @@ class ChainConfig:
     map_reward_open_kernel: int = 3
     layout_alpha: float = 1.0
     layout_depth: int = 3
-    travel_scale: float = 0.01
-    """``r_a`` per metre of the episode's cumulative path (the paper leaves the scale open)."""
+    travel_scale: float = 0.03
+    """``r_a`` per metre of the episode's cumulative path (the paper leaves the scale open). At
+    0.01 the first reach-slot policies drove 50 % farther than nearest frontier on the test
+    offices (the term was about a seventh of the map reward per step); 0.03 makes a metre
+    driven early cost about what a third of a square metre seen is worth over ten steps."""
     collision_penalty: float = -20.0
     frontier_reward_scale: float = 0.0
     """The ARiADNE-style reward per removed frontier cell (0: not in the chain)."""
@@ -800,6 +817,8 @@ class ChainConfig:
         require_positive(self, "utility_scale", "visited_radius_m", "far_separation_m")
         require_non_negative(self, "map_reward_scale", "travel_scale", "frontier_reward_scale",
                              "map_reward_threshold")
+        require(self.far_order in FAR_ORDERS, "ChainConfig", "far_order",
+                f"must be one of {FAR_ORDERS}", self.far_order)
         require(self.semantic_normalization in SEMANTIC_NORMALIZATIONS, "ChainConfig",
                 "semantic_normalization", f"must be one of {SEMANTIC_NORMALIZATIONS}",
                 self.semantic_normalization)

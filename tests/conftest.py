@@ -154,5 +154,6 @@ def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8) ->
     folder.mkdir(parents=True, exist_ok=True)
     return save_policy(folder / f"{name}.pt", make_actor(model_config("cpu"), features, 20),
                        model_config("cpu"), features, 20,
-                       {"semantics": semantics, "far_slots": far_slots},
+                       {"semantics": semantics, "far_slots": far_slots,
+                        "far_order": "mixed"},
                        {"slam": {"backend": "pose_graph"}})

@@ -23,8 +23,10 @@ def test_saved_policy_gives_the_same_greedy_actions(tmp_path):
     td = random_observation(200, 20, 5, batch_shape=(6,))
     with torch.no_grad():
         assert torch.equal(loaded(td.clone())["action"], actor(td.clone())["action"])
-    # A chain without far_slots predates the far decision slots: the paper's nearest slots.
-    assert meta["chain"] == {"semantics": True, "far_slots": 0} and meta["k"] == 20
+    # A chain without far_slots predates the far decision slots: the paper's nearest slots;
+    # one without far_order predates the per-metre order.
+    assert meta["chain"] == {"semantics": True, "far_slots": 0, "far_order": "utility"}
+    assert meta["k"] == 20
 
 
 def test_a_saved_policy_records_its_world_and_compare_builds_that_world(tmp_path, monkeypatch):

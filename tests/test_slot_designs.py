@@ -8,7 +8,7 @@ import torch
 from tensordict import TensorDict
 
 from rasls.scene.embedded import load_embedded
-from rasls.training.slot_designs import GreedySlotRule, main
+from rasls.training.slot_designs import GreedySlotRule, SlotDesignArgs, main
 
 
 def _slots(utility, visited, mask):
@@ -34,14 +34,24 @@ def test_greedy_rule_without_utility_takes_the_farthest_unvisited_then_any_valid
 
 def test_a_tiny_measurement_writes_its_table(tmp_path):
     scene = min(load_embedded("val"), key=lambda s: s.size_m[0] * s.size_m[1])
-    assert main(["far_slots=[0,4]", f"scenes={scene.source}", "episodes=1", "max_steps=2",
-                 "world.slam.backend=oracle", f"out={tmp_path}"]) == 0
+    assert main(["far_slots=[0,4]", "far_orders=[utility]", f"scenes={scene.source}",
+                 "episodes=1", "max_steps=2", "world.slam.backend=oracle",
+                 f"out={tmp_path}"]) == 0
     results = json.loads((tmp_path / "slot_designs.json").read_text())
     assert sorted(results) == ["far_slots=0/greedy", "far_slots=0/random",
-                               "far_slots=4/greedy", "far_slots=4/random"]
+                               "far_slots=4,utility/greedy", "far_slots=4,utility/random"]
     assert all(r["episodes"] == 1 and 0 < r["coverage_mean"] <= 1 and r["steps_mean"] <= 2
                for r in results.values())
-    assert "| far_slots=4 | greedy |" in (tmp_path / "slot_designs.md").read_text()
+    assert "| far_slots=4,utility | greedy |" in (tmp_path / "slot_designs.md").read_text()
+
+
+def test_designs_cross_far_slots_with_orders_and_unknown_orders_are_refused(capsys):
+    args = SlotDesignArgs(far_slots=[0, 8])
+    assert list(args.designs()) == ["far_slots=0", "far_slots=8,mixed",
+                                    "far_slots=8,utility_per_metre", "far_slots=8,utility"]
+    assert args.designs()["far_slots=8,utility"].far_order == "utility"
+    assert main(["far_orders=[nearest]", "episodes=1"]) == 2
+    assert "far_orders" in capsys.readouterr().err
 
 
 def test_a_design_without_a_nearest_slot_is_refused(capsys):

@@ -443,7 +443,8 @@ def open_corner_office() -> tuple[GridGeometry, np.ndarray]:
 
 def test_far_targets_are_the_most_useful_reachable_nodes_spread_apart():
     grid, belief = open_corner_office()
-    kwargs = dict(lattice_shape=(6, 6), k=4, sensor_range_m=1.0, unknown_gap_cells=0)
+    kwargs = dict(lattice_shape=(6, 6), k=4, sensor_range_m=1.0, unknown_gap_cells=0,
+                  far_order="utility")
     nearest = GraphAugmentation(grid, **kwargs).graph_observation(belief, np.array([0.5, 0.5, 0]))
     reach = GraphAugmentation(grid, far_slots=2, far_separation_m=1.5, **kwargs)
     g = reach.graph_observation(belief, np.array([0.5, 0.5, 0.0]))
@@ -468,12 +469,39 @@ def test_far_targets_are_the_most_useful_reachable_nodes_spread_apart():
     np.testing.assert_allclose(out["action"].numpy(), xy[35])
 
 
+def test_far_targets_per_metre_prefer_a_near_frontier_and_mixed_takes_both():
+    """Worked example, from node 0 at (0.5, 0.5) of the open corner office. Its edges go to
+    1 and 6 (1 m) and diagonally to 7 (1.41 m); inside, the lattice is linked along its axes.
+    The corner node 35 sees the most frontier cells (53), but its shortest path of edges is
+    1.41 + 6 + 1.41 = 8.83 m: 6.0 cells per metre. Node 11 at (5.5, 1.5) sees 36 cells at
+    1.41 + 4 = 5.41 m: 6.65 per metre, as does node 31 at (1.5, 5.5) (the tie goes to the lower
+    index). The corner is therefore not offered: the utility order spends a slot on it. The
+    mixed order (the default) takes the best of each order in turn: 11, then the corner."""
+    grid, belief = open_corner_office()
+    kwargs = dict(lattice_shape=(6, 6), k=4, sensor_range_m=1.0, unknown_gap_cells=0,
+                  far_slots=2, far_separation_m=1.5)
+    pose = np.array([0.5, 0.5, 0.0])
+    per_metre = GraphAugmentation(grid, far_order="utility_per_metre", **kwargs
+                                  ).graph_observation(belief, pose)
+    mixed = GraphAugmentation(grid, **kwargs).graph_observation(belief, pose)
+    by_utility = GraphAugmentation(grid, far_order="utility", **kwargs).graph_observation(
+        belief, pose)
+    utility = per_metre[K.NODE_UTILITY].numpy()
+    assert (utility[35], utility[11], utility[31]) == (53, 36, 36)
+    assert per_metre[K.ACTION_NODES].tolist() == [1, 6, 11, 31]
+    assert by_utility[K.ACTION_NODES].tolist() == [1, 6, 35, 11]
+    assert mixed[K.ACTION_NODES].tolist() == [1, 6, 11, 35]
+    with pytest.raises(ValueError, match="far_order must be one of"):
+        GraphAugmentation(grid, far_order="nearest", **kwargs)
+
+
 def test_far_targets_lead_out_of_a_pocket_that_no_edge_leaves():
     """From inside the pocket no edge leads anywhere; the far targets then come from the real
     nearest-neighbour links (the navigator plans around the walls), the most useful first,
     instead of leaving the policy no way out."""
     grid, belief = open_corner_office()
-    kwargs = dict(lattice_shape=(6, 6), k=4, sensor_range_m=1.0, unknown_gap_cells=0)
+    kwargs = dict(lattice_shape=(6, 6), k=4, sensor_range_m=1.0, unknown_gap_cells=0,
+                  far_order="utility")
     reach = GraphAugmentation(grid, far_slots=2, far_separation_m=1.5, **kwargs)
     g = reach.graph_observation(belief, np.array([2.5, 3.5, 0.0]))
     nodes, mask = g[K.ACTION_NODES].tolist(), g[K.ACTION_MASK].tolist()

@@ -76,8 +76,9 @@ class GraphAugmentation(Transform):
     - ``action_nodes`` ``int64 [k]``: the nodes of the decision slots. With ``far_slots=0`` (the
       paper's design) the current node's neighbours, ``neighbors[current]``; otherwise its first
       ``k - far_slots`` neighbours, then up to ``far_slots`` far targets (useful nodes beyond
-      the nearest ring that a path of edges reaches, spread at least ``far_separation_m`` apart;
-      see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`), an empty far slot holding
+      the nearest ring that a path of edges reaches, ranked by ``far_order`` and spread at
+      least ``far_separation_m`` apart; see
+      :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`), an empty far slot holding
       the current node;
     - ``action_mask`` ``bool [k]``: the valid decision slots: the nearest slots that are edges
       (``neighbor_mask[current]``) and the filled far slots. When none is valid it falls back to
@@ -117,7 +118,7 @@ class GraphAugmentation(Transform):
         grid: the belief map's geometry.
         lattice_shape, k, robot_radius_m, inflation_margin_m, unknown_gap_cells, sensor_range_m,
             min_utility, utility_scale, visited_radius_m, far_slots, far_separation_m,
-            incremental: the graph's parameters
+            far_order, incremental: the graph's parameters
             (see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`; metres, cells).
         in_keys: ``[belief, pose, path]`` (default :data:`GRAPH_IN_KEYS`).
         out_keys: ten keys in the order above (default :data:`GRAPH_OUT_KEYS`).
@@ -157,6 +158,7 @@ class GraphAugmentation(Transform):
         visited_radius_m: float = 0.5,
         far_slots: int = 0,
         far_separation_m: float = 1.5,
+        far_order: str = "mixed",
         incremental: bool = True,
         in_keys: Sequence[NestedKey] | None = None,
         out_keys: Sequence[NestedKey] | None = None,
@@ -177,7 +179,8 @@ class GraphAugmentation(Transform):
             inflation_margin_m=inflation_margin_m, unknown_gap_cells=unknown_gap_cells,
             sensor_range_m=sensor_range_m, min_utility=min_utility, utility_scale=utility_scale,
             visited_radius_m=visited_radius_m, far_slots=far_slots,
-            far_separation_m=far_separation_m, incremental=incremental, owner=owner)
+            far_separation_m=far_separation_m, far_order=far_order, incremental=incremental,
+            owner=owner)
         super().__init__(in_keys=in_keys, out_keys=out_keys, in_keys_inv=[action_key],
                          out_keys_inv=[action_key])
         self.graph = graph

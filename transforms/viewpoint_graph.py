@@ -16,9 +16,10 @@
   node's ``k`` nearest neighbours (``far_slots=0``). With ``far_slots > 0`` the first
   ``k - far_slots`` slots stay the nearest neighbours and the others hold *far targets*: nodes
   beyond the nearest ring that see frontier cells (utility above 0) and that a path of edges
-  leads to, the most useful first, each at least ``far_separation_m`` from the ones taken before
-  it (so that they spread over the map's open frontiers instead of crowding one); the
-  navigator's A* drives to whichever the policy picks.
+  leads to, ranked by ``far_order`` (:data:`~rasls.config.FAR_ORDERS`; by default the most
+  frontier cells per metre of graph path and the most frontier cells in turn), each at least
+  ``far_separation_m`` from the ones taken before it (so that they spread over the map's open
+  frontiers instead of crowding one); the navigator's A* drives to whichever the policy picks.
 
 The geometry runs in the numba kernels of :mod:`rasls.transforms.graph_kernels`, so that a full
 rebuild takes a few milliseconds on an office map. After a step the graph is by default updated
@@ -38,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rasls.config import FAR_ORDERS
 from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
 from rasls.mapping.frontiers import frontier_mask
 from rasls.mapping.grid import GridGeometry
@@ -54,6 +56,7 @@ from .graph_kernels import (
 
 NODE_FEATURE_NAMES: tuple[str, ...] = ("x", "y", "utility", "visited")
 """Columns of :attr:`GraphObservation.node_features`."""
+
 
 
 def lattice_positions(grid: GridGeometry, lattice_shape: tuple[int, int]) -> np.ndarray:
@@ -182,6 +185,7 @@ class ViewpointGraph:
         far_slots: decision slots (of the ``k``) that hold far targets instead of nearest
             neighbours; 0 (the paper's design): all ``k`` are nearest neighbours.
         far_separation_m: least distance between two far targets, metres.
+        far_order: how far targets are ranked, one of :data:`FAR_ORDERS`.
         incremental: update the graph from the previous step's (default) rather than rebuilding
             it; both give the same observations.
         owner: the name error messages start with.
@@ -214,6 +218,7 @@ class ViewpointGraph:
         visited_radius_m: float = 0.5,
         far_slots: int = 0,
         far_separation_m: float = 1.5,
+        far_order: str = "mixed",
         incremental: bool = True,
         owner: str = "ViewpointGraph",
     ) -> None:
@@ -241,6 +246,8 @@ class ViewpointGraph:
                             ("far_separation_m", far_separation_m)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{owner}: {name} must be finite and > 0, got {value}")
+        if far_order not in FAR_ORDERS:
+            raise ValueError(f"{owner}: far_order must be one of {FAR_ORDERS}, got {far_order!r}")
         if not isinstance(unknown_gap_cells, (int, np.integer)) or unknown_gap_cells < 0:
             raise ValueError(f"{owner}: unknown_gap_cells must be an integer >= 0, "
                              f"got {unknown_gap_cells!r}")
@@ -257,6 +264,7 @@ class ViewpointGraph:
         self.visited_radius_m = float(visited_radius_m)
         self.far_slots = int(far_slots)
         self.far_separation_m = float(far_separation_m)
+        self.far_order = far_order
 
         rows, cols = lattice_shape
         sx, sy = grid.size_m
@@ -538,8 +546,9 @@ class ViewpointGraph:
 
     def _far_targets(self, current: int, active: np.ndarray, utility: np.ndarray
                      ) -> np.ndarray:
-        """Int64 ``[<= far_slots]``: the far targets of the current node, the most useful
-        first (ties: nearer along the graph, then lower index), each at least
+        """Int64 ``[<= far_slots]``: the far targets of the current node in ``far_order``
+        (the most frontier cells per metre of graph path, the most frontier cells, or the two
+        in turn; ties: nearer along the graph, then lower index), each at least
         ``far_separation_m`` from those before it. Candidates are active nodes with utility
         above 0 that a path of edges leads to from ``current`` and that lie beyond its farthest
         real nearest slot (which the nearest slots cover).
@@ -561,16 +570,37 @@ class ViewpointGraph:
             candidates = np.flatnonzero(useful_far & np.isfinite(distance))
             if candidates.size:
                 break
-        order = candidates[np.lexsort((candidates, distance[candidates],
-                                       -utility[candidates]))]
-        picked: list[int] = []
+        seen = utility[candidates].astype(np.float64)
+        by_utility = candidates[np.lexsort((candidates, distance[candidates], -seen))]
+        # > 0: every candidate lies beyond the ring
+        per_metre = seen / distance[candidates]
+        by_per_metre = candidates[np.lexsort((candidates, distance[candidates], -per_metre))]
+        queues = {"utility": [by_utility], "utility_per_metre": [by_per_metre],
+                  "mixed": [by_per_metre, by_utility]}[self.far_order]
+        return self._spread(queues)
+
+    def _spread(self, queues: list[np.ndarray]) -> np.ndarray:
+        """Int64 ``[<= far_slots]``: nodes taken from the ranked ``queues`` in turn (the best
+        remaining of each), skipping any closer than ``far_separation_m`` to one taken."""
+        xy = self._node_xy
         separation2 = self.far_separation_m ** 2
-        for node in order:
-            if len(picked) == self.far_slots:
-                break
-            if picked and (((xy[picked] - xy[node]) ** 2).sum(axis=1) < separation2).any():
-                continue
-            picked.append(int(node))
+        picked: list[int] = []
+
+        def apart(node: int) -> bool:
+            return not picked or bool((((xy[picked] - xy[node]) ** 2).sum(axis=1)
+                                       >= separation2).all())
+
+        # A node skipped as too close stays too close, so each queue is walked once.
+        pending = [iter(queue.tolist()) for queue in queues]
+        while pending and len(picked) < self.far_slots:
+            for queue in list(pending):
+                node = next((n for n in queue if apart(n)), None)
+                if node is None:
+                    pending.remove(queue)
+                    continue
+                picked.append(node)
+                if len(picked) == self.far_slots:
+                    break
         return np.asarray(picked, dtype=np.int64)
 
     def neighbors_for(self, node_mask: np.ndarray) -> np.ndarray:
@@ -605,8 +635,9 @@ class ViewpointGraph:
             sensor_range_m=self.sensor_range_m, min_utility=self.min_utility,
             utility_scale=self.utility_scale, visited_radius_m=self.visited_radius_m,
             far_slots=self.far_slots, far_separation_m=self.far_separation_m,
-            incremental=self.incremental, owner=self.owner)
+            far_order=self.far_order, incremental=self.incremental, owner=self.owner)
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}(lattice_shape={self.lattice_shape}, k={self.k}, "
-                f"far_slots={self.far_slots}, grid={self.grid.shape})")
+                f"far_slots={self.far_slots}, far_order={self.far_order!r}, "
+                f"grid={self.grid.shape})")

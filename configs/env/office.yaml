@@ -22,6 +22,6 @@ chain:
   map_reward_threshold: 0.18
   layout_alpha: 1.0
   layout_depth: 3
-  travel_scale: 0.01
+  travel_scale: 0.03
   collision_penalty: -20.0
   frontier_reward_scale: 0.0

@@ -43,9 +43,16 @@ SEMANTIC_FEATURES = 1
 """Columns the semantic code adds to ``node_features`` (:class:`SemanticPrimeEncoding`)."""
 
 
-SLOT_DESIGN_KEYS = ("lattice_rows", "lattice_cols", "neighbours", "far_slots", "far_separation_m")
+SLOT_DESIGN_KEYS = ("lattice_rows", "lattice_cols", "neighbours", "far_slots", "far_separation_m",
+                    "far_order")
 """The :class:`~rasls.config.ChainConfig` fields that fix what a policy observes of the graph
 and what its actions mean: a policy acts only on the design it was trained with."""
+
+
+FAR_ORDER_WORDS = {"mixed": "most frontier per metre and most frontier in turn",
+                   "utility_per_metre": "most frontier per metre first",
+                   "utility": "most frontier first"}
+""":data:`~rasls.transforms.viewpoint_graph.FAR_ORDERS` in words."""
 
 
 def chain_designs() -> list[str]:
@@ -69,7 +76,7 @@ def named_slot_design(name: str) -> dict[str, Any]:
 
 def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
     """The :data:`SLOT_DESIGN_KEYS` of a chain mapping, defaults filled in, the far targets'
-    separation left out where there are none.
+    separation and order left out where there are none.
 
     Example:
         >>> slot_design({"far_slots": 0, "semantics": False})
@@ -78,7 +85,7 @@ def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
     defaults = dataclasses.asdict(ChainConfig())
     design = {key: chain.get(key, defaults[key]) for key in SLOT_DESIGN_KEYS}
     if not design["far_slots"]:
-        del design["far_separation_m"]
+        del design["far_separation_m"], design["far_order"]
     return design
 
 
@@ -86,8 +93,10 @@ def describe_slot_design(design: Mapping[str, Any]) -> str:
     """A slot design in words.
 
     Example:
-        >>> describe_slot_design(named_slot_design("reach"))
-        '30 x 30 lattice, 20 slots: 12 nearest neighbours and 8 far targets 1.5 m apart'
+        >>> print(describe_slot_design(named_slot_design("reach")).replace(", ", ",\\n"))
+        30 x 30 lattice,
+        20 slots: 12 nearest neighbours and 8 far targets 1.5 m apart,
+        most frontier per metre and most frontier in turn
         >>> describe_slot_design(named_slot_design("paper"))
         '30 x 30 lattice, 20 slots: the 20 nearest neighbours'
     """
@@ -95,8 +104,9 @@ def describe_slot_design(design: Mapping[str, Any]) -> str:
     k, far = design["neighbours"], design["far_slots"]
     if not far:
         return f"{lattice}, {k} slots: the {k} nearest neighbours"
+    order = FAR_ORDER_WORDS[design["far_order"]]
     return (f"{lattice}, {k} slots: {k - far} nearest neighbours and {far} far targets "
-            f"{design['far_separation_m']} m apart")
+            f"{design['far_separation_m']} m apart, {order}")
 
 
 def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object]:
@@ -108,7 +118,7 @@ def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object
             "unknown_gap_cells": world.navigation.unknown_gap_cells,
             "sensor_range_m": world.lidar.max_range_m, "utility_scale": chain.utility_scale,
             "visited_radius_m": chain.visited_radius_m, "far_slots": chain.far_slots,
-            "far_separation_m": chain.far_separation_m}
+            "far_separation_m": chain.far_separation_m, "far_order": chain.far_order}
 
 
 def viewpoint_graph(world: WorldConfig, chain: ChainConfig,

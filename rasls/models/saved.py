@@ -6,7 +6,8 @@ the :class:`~rasls.models.ModelConfig` fields, the observation sizes, the transf
 same observations and the same SLAM back end) and the actor's ``state_dict``. Files written
 before ``world`` was recorded load with ``world == {}`` (the defaults: the oracle back end), and
 files whose chain does not record ``far_slots`` with ``far_slots = 0``: they were trained before
-the far decision slots existed, on the paper's nearest-neighbour slots
+the far decision slots existed, on the paper's nearest-neighbour slots; and those that do not
+record ``far_order`` with ``far_order = "utility"``, the only order before it was a setting
 (:data:`LEGACY_CHAIN`).
 Training writes one into every run folder (``rasls.train``); it is what users start from.
 
@@ -28,7 +29,7 @@ from rasls.models.policy import make_actor
 
 POLICY_FORMAT = "rasls-policy/1"
 
-LEGACY_CHAIN = {"far_slots": 0}
+LEGACY_CHAIN = {"far_slots": 0, "far_order": "utility"}
 """Chain settings of policy files that predate them (added where the file lacks the key)."""
 
 

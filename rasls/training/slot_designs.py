@@ -1,14 +1,16 @@
 """``python -m rasls.training.slot_designs``: what a decision-slot design lets a policy reach,
 measured with two fixed rules on the same scenes and seeds, before any training.
 
-    python -m rasls.training.slot_designs "far_slots=[0,4,8,12]" scenes=val episodes=2 \\
-        max_steps=32 out=runs/slot_designs
+    python -m rasls.training.slot_designs "far_slots=[0,8]" \\
+        "far_orders=[mixed,utility]" scenes=val episodes=2 max_steps=32 \\
+        out=runs/slot_designs
 
 ``--help`` lists the keys.
 
 Each design is the standard chain (:class:`~rasls.config.ChainConfig`) with ``far_slots`` of
-its ``neighbours`` slots given to far targets (0: the paper's nearest-neighbour slots). Two
-rules act on its slots:
+its ``neighbours`` slots given to far targets (0: the paper's nearest-neighbour slots), ranked
+by one of ``far_orders`` (every order for every ``far_slots`` above 0). Two rules act on its
+slots:
 
 - ``greedy``: :class:`GreedySlotRule`, the valid slot whose node sees the most frontier cells,
   else the valid slot farthest from the robot's node among unvisited nodes, else the first
@@ -32,7 +34,7 @@ import torch
 from tensordict import TensorDictBase
 
 import rasls
-from rasls.config import ChainConfig, WorldConfig, require, require_int
+from rasls.config import FAR_ORDERS, ChainConfig, WorldConfig, require, require_int
 from rasls.scene import Scene
 from rasls.scene.resolve import resolve_scenes
 from rasls.structured import EXIT_USAGE, command
@@ -49,6 +51,8 @@ class SlotDesignArgs:
 
     far_slots: list[int] = field(default_factory=lambda: [0, 8])
     """The designs: far slots among the chain's neighbour slots (0: the paper's design)."""
+    far_orders: list[str] = field(default_factory=lambda: list(FAR_ORDERS))
+    """How far targets are ranked (:data:`~rasls.config.FAR_ORDERS`), one design each."""
     far_separation_m: float = 1.5
     """Least distance between two far targets, metres (every design)."""
     scenes: str = "val"
@@ -70,6 +74,23 @@ class SlotDesignArgs:
         require_int(self, 0, "seed")
         require(bool(self.far_slots), "SlotDesignArgs", "far_slots", "must name a design",
                 self.far_slots)
+        require(bool(self.far_orders) and set(self.far_orders) <= set(FAR_ORDERS),
+                "SlotDesignArgs", "far_orders", f"must name orders of {FAR_ORDERS}",
+                self.far_orders)
+
+    def designs(self) -> dict[str, ChainConfig]:
+        """The designs by name: ``far_slots=<n>`` for none, ``far_slots=<n>,<order>`` else.
+
+        Raises:
+            ValueError: a design the chain refuses (its message names the field).
+        """
+        designs = {}
+        for far in self.far_slots:
+            for order in (self.far_orders if far else self.far_orders[:1]):
+                name = f"far_slots={far}" + (f",{order}" if far else "")
+                designs[name] = ChainConfig(far_slots=far, far_order=order,
+                                            far_separation_m=self.far_separation_m)
+        return designs
 
 
 class GreedySlotRule:
@@ -106,12 +127,11 @@ class GreedySlotRule:
         return tensordict
 
 
-def design_episodes(args: SlotDesignArgs, scenes: list[Scene], far_slots: int,
+def design_episodes(args: SlotDesignArgs, scenes: list[Scene], design: ChainConfig,
                     rule: str) -> list[dict[str, float]]:
     """One row per episode (:func:`~rasls.training.compare.greedy_episode`) of ``rule`` on the
-    design with ``far_slots`` far slots."""
-    chain = dataclasses.asdict(ChainConfig(far_slots=far_slots,
-                                           far_separation_m=args.far_separation_m))
+    chain ``design``."""
+    chain = dataclasses.asdict(design)
     world = dataclasses.replace(args.world, episode=dataclasses.replace(
         args.world.episode, max_decision_steps=args.max_steps))
     actor = GreedySlotRule() if rule == "greedy" else None
@@ -152,14 +172,13 @@ def table_markdown(results: dict[str, dict[str, float]], max_steps: int) -> str:
 @command(SlotDesignArgs, "rasls.training.slot_designs", __doc__)
 def main(args: SlotDesignArgs) -> int:
     try:
-        for far in args.far_slots:
-            ChainConfig(far_slots=far, far_separation_m=args.far_separation_m)
+        designs = args.designs()
         scenes = resolve_scenes(args.scenes)
     except ValueError as err:
         print(f"rasls.training.slot_designs: {err}", file=sys.stderr)
         return EXIT_USAGE
-    results = {f"far_slots={far}/{rule}": summarise(design_episodes(args, scenes, far, rule))
-               for far in args.far_slots for rule in RULES}
+    results = {f"{name}/{rule}": summarise(design_episodes(args, scenes, design, rule))
+               for name, design in designs.items() for rule in RULES}
     write_results(args.out, "slot_designs", results, table_markdown(results, args.max_steps))
     return 0
 
