@@ -304,6 +304,16 @@ class MappingConfig:
     """A cell with log-odds below this is FREE."""
     occupied_threshold: float = 0.6
     """A cell with log-odds above this is OCCUPIED."""
+    hit_offset_m: float = 0.0
+    """How far beyond its measured range a return's end point is taken, metres, before its cell
+    is marked a hit (0: the plain end point). The surface a beam stops at bounds the occupied
+    cell behind the point; with range noise of a few centimetres (:class:`LidarConfig`) about
+    half the returns from a wall whose face lies on a cell boundary end in the free cell before
+    it, and one such return per scan makes that cell a hit. Measured over the SLAM suite's 14
+    offices: 0.02 m raised the oracle's map accuracy from 0.974-0.987 to 0.978-0.991, but under
+    the pose graph the lowest office's accuracy, which the trajectory error sets, did not rise
+    (episode seeds 0, 1, 2: 0.949, 0.928, 0.954 at 0; 0.938, 0.937, 0.934 at 0.02), so the
+    default stays 0 (see the README's SLAM section)."""
     semantic_min_observations: int = 2
     """Detections of a class that must cover a cell before the semantic layer marks it there
     (filters one-off footprints from grazing views and false detections)."""
@@ -313,6 +323,7 @@ class MappingConfig:
 
     def __post_init__(self) -> None:
         require_positive(self, "resolution_m", "log_odds_hit", "log_odds_max")
+        require_non_negative(self, "hit_offset_m")
         require(self.log_odds_miss < 0, "MappingConfig", "log_odds_miss", "must be negative",
                 self.log_odds_miss)
         require(self.log_odds_min < 0, "MappingConfig", "log_odds_min", "must be negative",

@@ -145,15 +145,19 @@ class GrowingMapEnv(StubEnv):
                            "truncated": torch.tensor([False])}, batch_size=[])
 
 
-def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8) -> Path:
+def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8,
+                far_order: str | None = "mixed") -> Path:
     """An untrained ``<name>.pt`` policy file in ``folder`` on the standard chain (the default
-    decision slots, or the paper's with ``far_slots=0``)."""
+    decision slots, or the paper's with ``far_slots=0``; ``far_order=None`` leaves the order
+    out, as files written before it was a setting do)."""
     from rasls.models import make_actor, model_config, save_policy
 
     features = 5 if semantics else 4
     folder.mkdir(parents=True, exist_ok=True)
+    chain = {"semantics": semantics, "far_slots": far_slots}
+    if far_order is not None:
+        chain["far_order"] = far_order
     return save_policy(folder / f"{name}.pt", make_actor(model_config("cpu"), features, 20),
                        model_config("cpu"), features, 20,
-                       {"semantics": semantics, "far_slots": far_slots,
-                        "far_order": "mixed"},
+                       chain,
                        {"slam": {"backend": "pose_graph"}})

@@ -351,6 +351,17 @@ def test_a_policy_of_another_slot_design_is_refused_naming_both(tmp_path, capsys
     assert main([*args, "slots=any", f"out={tmp_path / 'any'}"]) == 0
 
 
+def test_a_policy_of_the_earlier_far_target_order_is_refused_naming_both(tmp_path):
+    from rasls.evaluation.methods import MethodError, resolve_checkpoints
+
+    legacy = tiny_policy(tmp_path, "rasls", semantics=True, far_order=None)
+    with pytest.raises(MethodError) as refused:
+        resolve_checkpoints(["rasls"], str(legacy), "reach")
+    assert "8 far targets 1.5 m apart, most frontier first" in str(refused.value)
+    assert "most frontier per metre and most frontier in turn" in str(refused.value)
+    assert [m.name for m in resolve_checkpoints(["rasls"], str(legacy), "any")] == ["rasls"]
+
+
 def test_every_seeds_policy_is_evaluated_and_pooled(tmp_path):
     seeds = tmp_path / "seeds"
     for seed in (2, 0):

@@ -60,6 +60,27 @@ def test_single_beam_along_x_marks_free_cells_and_one_hit() -> None:
     assert ogm.changed_window == (slice(5, 6), slice(2, 13))
 
 
+def test_hit_offset_puts_a_short_return_into_the_wall_cell_behind_it() -> None:
+    """A wall face on the cell boundary x = 1.0 m (column 10 is the wall's first cell), seen
+    from x = 0.25 m; range noise reads 0.74 m instead of 0.75, an end point at x = 0.99, in the
+    free column 9 in front of the wall. Taken 0.02 m farther (x = 1.01) it lands in column 10,
+    and column 9 is crossed: a miss."""
+    grid = GridGeometry(0.0, 0.0, 0.1, 10, 20)
+    pose, ranges, angles = np.array([0.25, 0.55, 0.0]), np.array([0.74]), np.array([0.0])
+    plain = OccupancyGrid(grid, MappingConfig(resolution_m=0.1, hit_offset_m=0.0))
+    plain.insert_scan(pose, ranges, angles, 3.5)
+    assert plain.belief()[5, 9] == OCCUPIED and plain.belief()[5, 10] == UNKNOWN
+    offset = OccupancyGrid(grid, MappingConfig(resolution_m=0.1, hit_offset_m=0.02))
+    offset.insert_scan(pose, ranges, angles, 3.5)
+    assert offset.belief()[5, 9] == FREE and offset.belief()[5, 10] == OCCUPIED
+    assert offset.log_odds[5, 10] == pytest.approx(MappingConfig().log_odds_hit)
+    # No-return beams are not moved: they still mark free space up to the maximum range.
+    offset.insert_scan(pose, np.array([np.inf]), angles, 0.5)
+    assert offset.changed_window == (slice(5, 6), slice(2, 8))
+    with pytest.raises(ValueError, match="hit_offset_m"):
+        MappingConfig(hit_offset_m=-0.01)
+
+
 def test_beam_rotated_by_the_pose_yaw_marks_a_column() -> None:
     grid, cfg = grid_01()
     ogm = OccupancyGrid(grid, cfg)
@@ -265,15 +286,16 @@ def _segment_crosses_box(p, q, x0, y0, x1, y1) -> bool:
 def test_property_single_beam_marks_exactly_the_traversed_cells(seed: int) -> None:
     rng = np.random.default_rng(seed)
     grid = GridGeometry(0.0, 0.0, 0.05, 30, 40)
-    ogm = OccupancyGrid(grid, CFG)
+    cfg = MappingConfig(hit_offset_m=float(rng.choice([0.0, rng.uniform(0.0, 0.05)])))
+    ogm = OccupancyGrid(grid, cfg)
     pose = np.array([rng.uniform(-0.3, 2.3), rng.uniform(-0.3, 1.8), rng.uniform(-4, 4)])
     angle, max_range = rng.uniform(-math.pi, math.pi), 1.5
     r = rng.uniform(0.01, 2.0)
     ogm.insert_scan(pose, np.array([r]), np.array([angle]), max_range)
-    end = pose[:2] + min(r, max_range) * np.array([math.cos(pose[2] + angle),
-                                                   math.sin(pose[2] + angle)])
-    cells = segment_cells(grid, pose[:2], end)
     hit = r < max_range
+    reach = r + cfg.hit_offset_m if hit else max_range  # a return's end point moves on
+    end = pose[:2] + reach * np.array([math.cos(pose[2] + angle), math.sin(pose[2] + angle)])
+    cells = segment_cells(grid, pose[:2], end)
     expected = np.full(grid.shape, UNKNOWN, dtype=np.uint8)
     for k, (row, col) in enumerate(cells.tolist()):
         if 0 <= row < grid.height_cells and 0 <= col < grid.width_cells:

@@ -125,6 +125,7 @@ def _insert_scan_kernel(
     max_range: float,
     no_return_range: float,
     min_range: float,
+    hit_offset: float,
     lo_hit: float,
     lo_miss: float,
     lo_min: float,
@@ -148,7 +149,9 @@ def _insert_scan_kernel(
         if math.isnan(rng) or rng <= 0.0 or rng < min_range:
             continue
         hit = rng < max_range
-        if not hit:
+        if hit:
+            rng += hit_offset
+        else:
             rng = no_return_range
             if rng <= 0.0:
                 continue
@@ -345,7 +348,7 @@ class OccupancyGrid:
         r0, r1, c0, c1 = _insert_scan_kernel(
             self._log_odds, self._belief, g.origin_x_m, g.origin_y_m, res,
             float(pose[0]), float(pose[1]), float(pose[2]), ranges, angles,
-            float(max_range_m), free_range, float(min_range_m),
+            float(max_range_m), free_range, float(min_range_m), cfg.hit_offset_m,
             cfg.log_odds_hit, cfg.log_odds_miss, cfg.log_odds_min, cfg.log_odds_max,
             cfg.free_threshold, cfg.occupied_threshold, r_lo, r_hi, c_lo, c_hi,
         )  # fmt: skip
