@@ -125,8 +125,7 @@ def test_a_policy_file_holding_pickled_objects_is_refused_by_name(tmp_path):
         load_policy(path)
 
 
-SHIPPED_POLICIES = sorted([*(ROOT / "policies").glob("*.pt"),
-                           *(ROOT / "policies" / "seeds").glob("*.pt"),
+SHIPPED_POLICIES = sorted([*(ROOT / "policies").rglob("*.pt"),
                            *(ROOT / "docs" / "training").glob("*/policy.pt")])
 
 
