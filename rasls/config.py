@@ -813,6 +813,10 @@ class ChainConfig:
     0.01 the first reach-slot policies drove 50 % farther than nearest frontier on the test
     offices (the term was about a seventh of the map reward per step); 0.03 makes a metre
     driven early cost about what a third of a square metre seen is worth over ten steps."""
+    time_scale: float = 0.0
+    """Reward per simulated second of a decision's drive, subtracted (0 drops the term, as the
+    paper has it): the square metres of new area one second must reveal to pay for itself
+    (:class:`~rasls.transforms.TimePenalty`)."""
     collision_penalty: float = -20.0
     frontier_reward_scale: float = 0.0
     """The ARiADNE-style reward per removed frontier cell (0: not in the chain)."""
@@ -826,8 +830,8 @@ class ChainConfig:
                 f"must be below neighbours = {self.neighbours} (at least one nearest slot)",
                 self.far_slots)
         require_positive(self, "utility_scale", "visited_radius_m", "far_separation_m")
-        require_non_negative(self, "map_reward_scale", "travel_scale", "frontier_reward_scale",
-                             "map_reward_threshold")
+        require_non_negative(self, "map_reward_scale", "travel_scale", "time_scale",
+                             "frontier_reward_scale", "map_reward_threshold")
         require(self.far_order in FAR_ORDERS, "ChainConfig", "far_order",
                 f"must be one of {FAR_ORDERS}", self.far_order)
         require(self.semantic_normalization in SEMANTIC_NORMALIZATIONS, "ChainConfig",

@@ -48,7 +48,13 @@ def test_ablations_come_from_the_config():
     ariadne = rasls.make_env("val", chain={"semantics": False, "frontier_reward_scale": 0.1},
                              **SHORT)
     assert "frontier" in ariadne.rollout(1)["next", "reward_terms"].keys()  # noqa: SIM118
-    for env in (plain, ariadne):
+    timed = rasls.make_env("val", chain={"time_scale": 0.25}, **SHORT)
+    td = timed.rollout(2)
+    assert float(td["next", "elapsed_s"].min()) > 0
+    torch.testing.assert_close(td["next", "reward_terms", "time"], -0.25 * td["next", "elapsed_s"])
+    terms = td["next", "reward_terms"]
+    torch.testing.assert_close(td["next", "reward"], sum(terms[k] for k in terms.keys()))  # noqa: SIM118
+    for env in (plain, ariadne, timed):
         env.close()
 
 
@@ -57,6 +63,8 @@ def test_bad_chain_values_are_refused_by_name():
         ChainConfig(neighbours=0)
     with pytest.raises(ConfigError, match="semantic_normalization"):
         ChainConfig(semantic_normalization="cubic")
+    with pytest.raises(ConfigError, match=r"ChainConfig\.time_scale"):
+        ChainConfig(time_scale=-1.0)
     with pytest.raises(ConfigError, match="unknown key"):
         rasls.make_env("val", chain={"lattice": 30})
 

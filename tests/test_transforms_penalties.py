@@ -15,6 +15,7 @@ from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
 from rasls.transforms.penalties import (
     CollisionPenalty,
     FrontierCountReward,
+    TimePenalty,
     TravelPenalty,
     removed_frontier_count,
 )
@@ -93,6 +94,16 @@ def test_travel_penalty_reads_a_configurable_key() -> None:
     t1["travel_m"] = torch.tensor([0.25])
     out = TravelPenalty(in_key="travel_m")._step(t, t1)
     assert out["reward_terms", "travel"].item() == pytest.approx(-0.25)
+
+
+def test_time_penalty_prices_the_steps_seconds_not_the_episodes() -> None:
+    t, t1 = _pair(1)
+    t1["elapsed_s"] = torch.tensor([8.0])  # this step's drive; the episode's path is 4 m long
+    out = TimePenalty(scale=0.25)._step(t, t1)
+    assert out["reward_terms", "time"].item() == pytest.approx(-2.0)
+    assert out["reward"].item() == pytest.approx(ENV_REWARD - 2.0)
+    with pytest.raises(ValueError, match="TimePenalty: 'scale' must be finite"):
+        TimePenalty(scale=float("inf"))
 
 
 def test_collision_penalty_on_failed_steps_only() -> None:

@@ -3,6 +3,9 @@
 - :class:`TravelPenalty` — ``r_a = -B(p_1, ..., p_i)``: minus the distance travelled *since the
   episode began* (not during the step), so the penalty grows with every step, as the paper says
   ("with the growth of iteration steps, the penalty term will become larger").
+- :class:`TimePenalty` — ``-scale`` per simulated second of the step's drive: a price on the
+  exploration time that the evaluation reports, which the paper's reward leaves out (off in the
+  standard chain unless ``ChainConfig.time_scale > 0``).
 - :class:`CollisionPenalty` — ``r_c``: a fixed penalty (``-20`` in the paper) on a step whose
   navigation failed (collision or unreachable goal).
 - :class:`FrontierCountReward` — the frontier-count reward of ARiADNE-like explorers, for
@@ -28,10 +31,13 @@ from .keys import BELIEF, REWARD
 from .reward_term import RewardTermTransform
 
 TRAVEL_TERM = "travel"
+TIME_TERM = "time"
 COLLISION_TERM = "collision"
 FRONTIER_TERM = "frontier"
 EPISODE_TRAVEL_KEY = "episode_travel_m"
 """The environment's ``float32 [1]`` distance driven since the episode began, metres."""
+STEP_TIME_KEY = "elapsed_s"
+"""The environment's ``float32 [1]`` simulated time of this step, seconds."""
 NAV_FAILED_KEY = "nav_failed"
 """The environment's ``bool [1]``: this step's navigation did not reach its waypoint."""
 PAPER_COLLISION_PENALTY = -20.0
@@ -78,6 +84,39 @@ class TravelPenalty(RewardTermTransform):
               next_tensordict: TensorDictBase) -> torch.Tensor:
         travel = self._read(next_tensordict, self.in_keys[0], "t+1")
         return -self.scale * travel.to(torch.float32)
+
+
+class TimePenalty(RewardTermTransform):
+    """``r_t = -scale * (simulated seconds of this step)``.
+
+    Reads the step's duration at ``t+1`` (``"elapsed_s"`` by default: the drive to the waypoint,
+    turns included), writes ``("reward_terms", "time")`` and adds it into ``"reward"``. With the
+    map reward in square metres, ``scale`` is the area one second of driving must reveal to pay
+    for itself.
+
+    Args:
+        scale: penalty per second (default 1.0; must be finite).
+        in_key: the step-duration entry read at ``t+1``.
+        reward_key: the reward entry the term is added into.
+
+    Example:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> t1 = TensorDict({"elapsed_s": torch.tensor([12.0]), "reward": torch.tensor([5.0])}, [])
+        >>> out = TimePenalty(scale=0.25)._step(TensorDict({}, []), t1)
+        >>> out["reward_terms", "time"].item(), out["reward"].item()
+        (-3.0, 2.0)
+    """
+
+    def __init__(self, scale: float = 1.0, in_key: NestedKey = STEP_TIME_KEY, *,
+                 reward_key: NestedKey = REWARD) -> None:
+        self.scale = _finite("scale", type(self).__name__, scale)
+        super().__init__(TIME_TERM, in_keys=[in_key], reward_key=reward_key)
+
+    def _term(self, tensordict: TensorDictBase,
+              next_tensordict: TensorDictBase) -> torch.Tensor:
+        seconds = self._read(next_tensordict, self.in_keys[0], "t+1")
+        return -self.scale * seconds.to(torch.float32)
 
 
 class CollisionPenalty(RewardTermTransform):

@@ -1,7 +1,8 @@
 """The standard RASLS transform chain on the waypoint environment, configured by one dataclass.
 
     GraphAugmentation -> SemanticPrimeEncoding -> CatTensors(node_features) -> ClearReward
-    -> DifferentialMapReward -> LayoutMatchReward -> TravelPenalty -> CollisionPenalty
+    -> DifferentialMapReward -> LayoutMatchReward -> TravelPenalty [-> TimePenalty]
+    -> CollisionPenalty
     [-> FrontierCountReward] -> ActionMask -> RewardSum
 
 Each transform writes its own keys; ``CatTensors`` assembles the policy's ``node_features`` from
@@ -33,6 +34,7 @@ from rasls.transforms import (
     GraphAugmentation,
     LayoutMatchReward,
     SemanticPrimeEncoding,
+    TimePenalty,
     TravelPenalty,
 )
 from rasls.transforms import keys as K
@@ -163,7 +165,10 @@ def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:
                                            chain.map_reward_open_kernel, chain.map_reward_scale))
     if chain.semantics:
         parts.append(LayoutMatchReward(chain.layout_alpha, chain.layout_depth))
-    parts += [TravelPenalty(chain.travel_scale), CollisionPenalty(chain.collision_penalty)]
+    parts.append(TravelPenalty(chain.travel_scale))
+    if chain.time_scale > 0:
+        parts.append(TimePenalty(chain.time_scale))
+    parts.append(CollisionPenalty(chain.collision_penalty))
     if chain.frontier_reward_scale > 0:
         parts.append(FrontierCountReward(chain.frontier_reward_scale))
     parts += [ActionMask(), RewardSum()]
