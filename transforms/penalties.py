@@ -19,6 +19,7 @@ Each writes its term under ``("reward_terms", <name>)`` and adds it into ``"rewa
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -51,7 +52,29 @@ def _finite(name: str, owner: str, value: float) -> float:
     return value
 
 
-class TravelPenalty(RewardTermTransform):
+class ScaledReadingPenalty(RewardTermTransform):
+    """``-scale * (one reading at t+1)``, the body the travel and time penalties share.
+
+    A subclass names its term (:attr:`term`) and the entry it reads by default
+    (:attr:`default_key`); ``in_key`` overrides the latter.
+    """
+
+    term: ClassVar[str]
+    default_key: ClassVar[NestedKey]
+
+    def __init__(self, scale: float = 1.0, in_key: NestedKey | None = None, *,
+                 reward_key: NestedKey = REWARD) -> None:
+        self.scale = _finite("scale", type(self).__name__, scale)
+        super().__init__(self.term, in_keys=[self.default_key if in_key is None else in_key],
+                         reward_key=reward_key)
+
+    def _term(self, tensordict: TensorDictBase,
+              next_tensordict: TensorDictBase) -> torch.Tensor:
+        reading = self._read(next_tensordict, self.in_keys[0], "t+1")
+        return -self.scale * reading.to(torch.float32)
+
+
+class TravelPenalty(ScaledReadingPenalty):
     """``r_a = -scale * (distance travelled since the episode began)``.
 
     Reads the cumulative travel at ``t+1`` (``"episode_travel_m"`` by default, metres), writes
@@ -62,7 +85,7 @@ class TravelPenalty(RewardTermTransform):
 
     Args:
         scale: penalty per metre (default 1.0; must be finite).
-        in_key: the travelled-distance entry read at ``t+1``.
+        in_key: the travelled-distance entry read at ``t+1`` (default ``"episode_travel_m"``).
         reward_key: the reward entry the term is added into.
 
     Example:
@@ -75,18 +98,11 @@ class TravelPenalty(RewardTermTransform):
         (-0.25, 0.75)
     """
 
-    def __init__(self, scale: float = 1.0, in_key: NestedKey = EPISODE_TRAVEL_KEY, *,
-                 reward_key: NestedKey = REWARD) -> None:
-        self.scale = _finite("scale", type(self).__name__, scale)
-        super().__init__(TRAVEL_TERM, in_keys=[in_key], reward_key=reward_key)
-
-    def _term(self, tensordict: TensorDictBase,
-              next_tensordict: TensorDictBase) -> torch.Tensor:
-        travel = self._read(next_tensordict, self.in_keys[0], "t+1")
-        return -self.scale * travel.to(torch.float32)
+    term = TRAVEL_TERM
+    default_key = EPISODE_TRAVEL_KEY
 
 
-class TimePenalty(RewardTermTransform):
+class TimePenalty(ScaledReadingPenalty):
     """``r_t = -scale * (simulated seconds of this step)``.
 
     Reads the step's duration at ``t+1`` (``"elapsed_s"`` by default: the drive to the waypoint,
@@ -96,7 +112,7 @@ class TimePenalty(RewardTermTransform):
 
     Args:
         scale: penalty per second (default 1.0; must be finite).
-        in_key: the step-duration entry read at ``t+1``.
+        in_key: the step-duration entry read at ``t+1`` (default ``"elapsed_s"``).
         reward_key: the reward entry the term is added into.
 
     Example:
@@ -108,15 +124,8 @@ class TimePenalty(RewardTermTransform):
         (-3.0, 2.0)
     """
 
-    def __init__(self, scale: float = 1.0, in_key: NestedKey = STEP_TIME_KEY, *,
-                 reward_key: NestedKey = REWARD) -> None:
-        self.scale = _finite("scale", type(self).__name__, scale)
-        super().__init__(TIME_TERM, in_keys=[in_key], reward_key=reward_key)
-
-    def _term(self, tensordict: TensorDictBase,
-              next_tensordict: TensorDictBase) -> torch.Tensor:
-        seconds = self._read(next_tensordict, self.in_keys[0], "t+1")
-        return -self.scale * seconds.to(torch.float32)
+    term = TIME_TERM
+    default_key = STEP_TIME_KEY
 
 
 class CollisionPenalty(RewardTermTransform):
