@@ -18,6 +18,11 @@ The masking is that of :class:`~rasls.losses.MaskedDiscreteSACLoss`: the policy 
 over the valid slots (exact zeros elsewhere), invalid Q values never entering a sum, and the
 per-sample entropy target ``target_entropy_weight * log(n_valid)``.
 
+The discount is per decision (``gamma``, the paper's) or, with ``gamma_per_second``, per
+simulated second of the decision's drive: ``gamma_per_second ** elapsed_s``, the discount of a
+semi-Markov decision process (Bradtke and Duff, 1995), under which a view reached sooner is
+worth more than the same view reached after a longer drive.
+
 Example:
     >>> import torch
     >>> from rasls.models import ModelConfig, SharedActorCritic, random_observation
@@ -48,6 +53,7 @@ from torch import Tensor, nn
 
 from rasls.losses.masked_sac import masked_policy, per_sample_target_entropy
 from rasls.models.attention import SharedActorCritic
+from rasls.transforms.penalties import STEP_TIME_KEY
 
 __all__ = ["SharedTrunkSACLoss"]
 
@@ -61,6 +67,9 @@ class SharedTrunkSACLoss(nn.Module):
     Args:
         network: the shared encoder with its pointer actor and twin Q heads (trained in place).
         gamma: discount per decision step.
+        gamma_per_second: when given, the discount per simulated second instead: a transition
+            is discounted by ``gamma_per_second ** elapsed_s``, its drive's duration read at
+            ``("next", "elapsed_s")`` (seconds), and ``gamma`` is not used.
         target_entropy: ``"auto"`` (per sample, ``target_entropy_weight * log(n_valid)``) or a
             fixed number.
         target_entropy_weight: the weight of the automatic target.
@@ -76,7 +85,8 @@ class SharedTrunkSACLoss(nn.Module):
     Batch keys: the observation keys of the network (``node_features``, ``node_mask``,
     ``neighbors``, ``neighbor_mask``, ``current_node``, ``action_nodes``) and ``action_mask``
     at the root and under ``"next"``, ``action`` (``int64 [B]``, a slot), ``("next", "reward")``,
-    ``("next", "terminated")`` (``[B, 1]``). One batch dimension. The loss writes
+    ``("next", "terminated")`` (``[B, 1]``), and ``("next", "elapsed_s")`` (``[B, 1]``) with
+``gamma_per_second``. One batch dimension. The loss writes
     ``"td_error"`` (``[B]``, the largest absolute error of the Q heads) into the batch.
 
     Returns a TensorDict of ``loss_qvalue`` (summed over the Q heads, mean over the batch),
@@ -85,12 +95,16 @@ class SharedTrunkSACLoss(nn.Module):
     """
 
     def __init__(self, network: SharedActorCritic, *, gamma: float,
+                 gamma_per_second: float | None = None,
                  target_entropy: str | Number = "auto", target_entropy_weight: float = 0.98,
                  alpha_init: float = 1.0, min_alpha: float = 1e-4, max_alpha: float = 10.0,
                  loss_function: str = "smooth_l1", target_encoder: bool = False) -> None:
         super().__init__()
         if not 0 < gamma < 1:
             raise ValueError(f"gamma must lie in (0, 1), got {gamma!r}")
+        if gamma_per_second is not None and not 0 < gamma_per_second < 1:
+            raise ValueError(f"gamma_per_second must lie in (0, 1) or be None, got "
+                             f"{gamma_per_second!r}")
         if isinstance(target_entropy, str) and target_entropy != "auto":
             raise ValueError(f"target_entropy must be 'auto' or a number, got {target_entropy!r}")
         if loss_function not in LOSS_FUNCTIONS:
@@ -104,6 +118,7 @@ class SharedTrunkSACLoss(nn.Module):
                                 if target_encoder else None)
         self.target_critic = copy.deepcopy(network.critic).requires_grad_(False)
         self.gamma = float(gamma)
+        self.gamma_per_second = None if gamma_per_second is None else float(gamma_per_second)
         self.target_entropy = target_entropy
         self.target_entropy_weight = float(target_entropy_weight)
         self.log_alpha = nn.Parameter(torch.tensor(math.log(alpha_init)))
@@ -149,9 +164,19 @@ class SharedTrunkSACLoss(nn.Module):
             return per_sample_target_entropy(mask, self.target_entropy_weight)
         return mask.new_full(mask.shape[:-1], float(self.target_entropy), dtype=torch.float32)
 
+    def discount(self, next_tensordict: TensorDictBase, shape: torch.Size) -> Tensor | float:
+        """The discount of each transition: ``gamma``, or ``gamma_per_second ** elapsed_s``."""
+        if self.gamma_per_second is None:
+            return self.gamma
+        if STEP_TIME_KEY not in next_tensordict:
+            raise KeyError(f"SharedTrunkSACLoss: gamma_per_second needs each transition's drive "
+                           f"duration at ('next', {STEP_TIME_KEY!r}), which the batch lacks")
+        elapsed_s = next_tensordict.get(STEP_TIME_KEY).reshape(shape).clamp_min(0.0)
+        return self.gamma_per_second ** elapsed_s
+
     @torch.no_grad()
     def bootstrap_target(self, tensordict: TensorDictBase) -> Tensor:
-        """``r + gamma (1 - terminated) V(s')`` ``[B]``, with the soft value over the valid
+        """``r + discount (1 - terminated) V(s')`` ``[B]``, with the soft value over the valid
         slots of the next state: ``V(s') = sum_a p(a|s') (min_j Q'_j(s', a) - alpha log
         p(a|s'))``, the policy from the online network and the Q values from the target one."""
         next_td = tensordict.get("next")
@@ -166,7 +191,8 @@ class SharedTrunkSACLoss(nn.Module):
         value = (probs * (target_q - self.alpha * log_probs)).sum(-1)
         reward = next_td.get("reward").reshape(value.shape)
         terminated = next_td.get("terminated").reshape(value.shape)
-        return reward + self.gamma * (~terminated).to(value.dtype) * value
+        discount = self.discount(next_td, value.shape)
+        return reward + discount * (~terminated).to(value.dtype) * value
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         target = self.bootstrap_target(tensordict)

@@ -127,6 +127,29 @@ def test_a_terminated_transition_bootstraps_nothing(loss) -> None:
     assert torch.equal(loss.bootstrap_target(td), td["next", "reward"].squeeze(-1))
 
 
+def test_a_discount_per_second_discounts_each_drive_by_its_duration(loss) -> None:
+    """``r + gamma_s ** elapsed_s * V(s')``: with ``gamma_per_second == gamma`` a one-second
+    drive bootstraps as one decision does, and a drive of ``t`` seconds as ``t`` decisions."""
+    td = batch(7)
+    reward = td["next", "reward"].squeeze(-1)
+    per_decision_value = (loss.bootstrap_target(td) - reward) / GAMMA  # V(s'), [B]
+    timed = SharedTrunkSACLoss(loss.network, gamma=0.5, gamma_per_second=GAMMA)
+    timed.target_critic.load_state_dict(loss.target_critic.state_dict())
+    timed.log_alpha.data.copy_(loss.log_alpha.data)
+    elapsed_s = torch.tensor([[1.0], [0.0], [2.0], [10.0]])
+    td["next", "elapsed_s"] = elapsed_s
+    expected = reward + GAMMA ** elapsed_s.squeeze(-1) * per_decision_value
+    assert torch.allclose(timed.bootstrap_target(td), expected, atol=1e-5)
+    assert float(timed.bootstrap_target(td)[1]) == pytest.approx(
+        float(reward[1] + per_decision_value[1]), abs=1e-5)  # no time passed, no discount
+
+
+def test_a_discount_per_second_needs_the_drive_durations(loss) -> None:
+    timed = SharedTrunkSACLoss(loss.network, gamma=GAMMA, gamma_per_second=0.99)
+    with pytest.raises(KeyError, match="elapsed_s"):
+        timed.bootstrap_target(batch(8))
+
+
 def test_target_heads_move_by_tau(loss) -> None:
     with torch.no_grad():
         for p in loss.network.critic.parameters():
@@ -153,7 +176,9 @@ def test_a_target_encoder_is_an_option_and_moves_too() -> None:
 
 @pytest.mark.parametrize(("kwargs", "word"), [
     ({"gamma": 1.0}, "gamma"), ({"target_entropy": "high"}, "target_entropy"),
-    ({"loss_function": "huber"}, "loss_function"), ({"alpha_init": 100.0}, "alpha")])
+    ({"loss_function": "huber"}, "loss_function"), ({"alpha_init": 100.0}, "alpha"),
+    ({"gamma_per_second": 1.0}, "gamma_per_second"),
+    ({"gamma_per_second": 0.0}, "gamma_per_second")])
 def test_bad_arguments_are_refused_by_name(kwargs, word) -> None:
     with pytest.raises(ValueError, match=word):
         SharedTrunkSACLoss(SharedActorCritic(SMALL, F), **{"gamma": GAMMA, **kwargs})

@@ -66,6 +66,7 @@ def test_every_experiment_composes_and_validates(experiment):
     ("env.world.lidar.num_beams=2", "env.world.lidar.num_beams = 2: must be an integer >= 4"),
     ("env.chain.lattice_rows=1", "env.chain.lattice_rows = 1: must be an integer >= 2"),
     ("+optim.bogus=1", "optim.bogus: unknown key; known keys here: actor_lr"),
+    ("loss.gamma_per_second=1.5", "loss.gamma_per_second = 1.5: must be null or lie in (0, 1)"),
 ])
 def test_bad_config_values_are_named(override, needle):
     """A range check names the key as the command line spells it."""

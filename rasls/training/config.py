@@ -63,6 +63,11 @@ class ModelSection:
 @dataclass
 class LossSection:
     gamma: float = 0.99
+    """Discount per decision (the paper's)."""
+    gamma_per_second: float | None = None
+    """When set, the discount per simulated second of a decision's drive instead of ``gamma``
+    (``gamma_per_second ** elapsed_s``, a semi-Markov discount): a view reached sooner is worth
+    more. ``None``: per decision."""
     target_update_tau: float = 0.005
     target_entropy: Any = "auto"
     """``"auto"`` (per sample, from its number of valid actions) or a fixed number."""
@@ -78,6 +83,10 @@ class LossSection:
                 "must be true or false", self.target_encoder)
         require(is_finite_number(self.gamma) and 0 < self.gamma < 1, "loss", "gamma",
                 "must lie in (0, 1)", self.gamma)
+        require(self.gamma_per_second is None or (is_finite_number(self.gamma_per_second)
+                                                   and 0 < self.gamma_per_second < 1),
+                "loss", "gamma_per_second", "must be null or lie in (0, 1)",
+                self.gamma_per_second)
         require(self.target_update_tau <= 1, "loss", "target_update_tau", "must be <= 1",
                 self.target_update_tau)
         require(self.target_entropy == "auto" or is_finite_number(self.target_entropy), "loss",

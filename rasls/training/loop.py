@@ -284,7 +284,8 @@ def train(settings: TrainSettings, run_dir: Path, config_dict: dict[str, Any],
     actor = probabilistic_actor(network.actor, k)  # shares the learner's encoder
     policy = copy.deepcopy(actor)  # the CPU copy the workers, the evaluation and the file use
     loss = SharedTrunkSACLoss(
-        network, gamma=settings.loss.gamma, target_entropy=settings.loss.target_entropy,
+        network, gamma=settings.loss.gamma, gamma_per_second=settings.loss.gamma_per_second,
+        target_entropy=settings.loss.target_entropy,
         target_entropy_weight=settings.loss.target_entropy_weight,
         alpha_init=settings.loss.alpha_init, target_encoder=settings.loss.target_encoder
     ).to(device)

@@ -1,7 +1,8 @@
 """The replay buffer of graph transitions: what is stored, and how compactly.
 
 A transition keeps what the policy and the critic read (the graph observation before and after
-the step), the action and the step's reward and done flags; the raw belief and semantic maps,
+the step), the action, the step's reward and done flags and its simulated duration (for a
+discount per second); the raw belief and semantic maps,
 poses and logging entries are left out. Two entries are stored in a compact form by
 :class:`GraphReplayCompression` and restored on sampling:
 
@@ -25,9 +26,11 @@ from torchrl.envs.transforms import Transform
 from rasls.models import OBSERVATION_KEYS
 from rasls.transforms import ViewpointGraph
 from rasls.transforms import keys as K
+from rasls.transforms.penalties import STEP_TIME_KEY
 
-STEP_KEYS = ("reward", "done", "terminated", "truncated")
-"""Entries of ``"next"`` kept besides the observation."""
+STEP_KEYS = ("reward", "done", "terminated", "truncated", STEP_TIME_KEY)
+"""Entries of ``"next"`` kept besides the observation (``elapsed_s``: the step's drive, seconds,
+which ``loss.gamma_per_second`` reads)."""
 PACKED_MASK = "neighbor_mask_bits"
 """Storage key of the bit-packed ``neighbor_mask``."""
 
