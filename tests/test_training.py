@@ -118,8 +118,9 @@ def test_replay_restores_the_graph_exactly_and_stays_small(rollout, tmp_path):
     assert len(buffer) == 6
     restored = buffer[torch.arange(6)]
     for key in (*[k for k in transition_keys() if isinstance(k, str)], ("next", "neighbors"),
-                ("next", "neighbor_mask"), ("next", "reward")):
+                ("next", "neighbor_mask"), ("next", "reward"), ("next", "elapsed_s")):
         assert torch.equal(restored[key], stored[key]), key
+    assert bool((restored["next", "elapsed_s"] > 0).any())  # the drives' seconds, for the loss
     assert bytes_per_transition(buffer) <= 64 * 1024
     assert "belief" not in restored and ("next", "semantic") not in restored
     # saved and loaded: same contents, same writer cursor
