@@ -762,6 +762,9 @@ class WorldConfig:
 
 
 FAR_ORDERS: tuple[str, ...] = ("mixed", "utility_per_metre", "utility")
+TRAVEL_READINGS: tuple[str, ...] = ("episode", "step")
+"""Values of :attr:`ChainConfig.travel_reading`: the path the travel term prices at each
+decision, the episode's so far (the paper's) or this decision's drive."""
 """Values of :attr:`ChainConfig.far_order`, how the viewpoint graph ranks far targets before
 the separation rule thins them:
 
@@ -813,6 +816,12 @@ class ChainConfig:
     0.01 the first reach-slot policies drove 50 % farther than nearest frontier on the test
     offices (the term was about a seventh of the map reward per step); 0.03 makes a metre
     driven early cost about what a third of a square metre seen is worth over ten steps."""
+    travel_reading: str = "episode"
+    """What the travel term reads at each decision (:data:`TRAVEL_READINGS`): ``episode``, the
+    path since the episode began (the paper's ``r_a = -B(p_1, ..., p_i)``: every metre is paid
+    again at every later decision, so each further decision costs the path so far, and a policy
+    saves by making fewer, longer drives), or ``step``, this decision's drive only (each metre
+    paid once, ``travel_scale`` per metre: the episode's total is its path times the scale)."""
     time_scale: float = 0.0
     """Reward per simulated second of a decision's drive, subtracted (0 drops the term, as the
     paper has it): the square metres of new area one second must reveal to pay for itself
@@ -834,6 +843,8 @@ class ChainConfig:
                              "frontier_reward_scale", "map_reward_threshold")
         require(self.far_order in FAR_ORDERS, "ChainConfig", "far_order",
                 f"must be one of {FAR_ORDERS}", self.far_order)
+        require(self.travel_reading in TRAVEL_READINGS, "ChainConfig", "travel_reading",
+                f"must be one of {TRAVEL_READINGS}", self.travel_reading)
         require(self.semantic_normalization in SEMANTIC_NORMALIZATIONS, "ChainConfig",
                 "semantic_normalization", f"must be one of {SEMANTIC_NORMALIZATIONS}",
                 self.semantic_normalization)

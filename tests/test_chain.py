@@ -101,6 +101,29 @@ def test_terms_start_afresh_after_an_automatic_reset():
     env.close()
 
 
+def test_the_travel_term_reads_the_path_so_far_or_the_drive_alone():
+    """``travel_reading=episode`` (the paper's) charges the path since the episode began at
+    every decision; ``step`` charges each decision's own drive, so that the episode's terms sum
+    to minus the scale times its path."""
+    scale = 0.5
+    for reading in ("episode", "step"):
+        env = rasls.make_env("val", chain={"travel_scale": scale, "travel_reading": reading},
+                             **SHORT)
+        env.set_seed(2)
+        rollout = env.rollout(3, break_when_any_done=False)
+        env.close()
+        term = rollout["next", "reward_terms", "travel"].squeeze(-1)
+        drive_m = rollout["next", "travel_m"].squeeze(-1)
+        assert bool((drive_m > 0).all())
+        paid_m = drive_m.cumsum(0) if reading == "episode" else drive_m
+        torch.testing.assert_close(term, -scale * paid_m)
+
+
+def test_an_unknown_travel_reading_is_refused_by_name():
+    with pytest.raises(ConfigError, match="travel_reading"):
+        ChainConfig(travel_reading="total")
+
+
 @pytest.mark.parametrize("semantics", [True, False])
 def test_node_features_keep_the_layout_shipped_policies_were_trained_on(semantics, sofa_room):
     """``node_features`` = ``(x, y)`` over the map, utility / scale, visited, then (with

@@ -37,6 +37,8 @@ COLLISION_TERM = "collision"
 FRONTIER_TERM = "frontier"
 EPISODE_TRAVEL_KEY = "episode_travel_m"
 """The environment's ``float32 [1]`` distance driven since the episode began, metres."""
+STEP_TRAVEL_KEY = "travel_m"
+"""The environment's ``float32 [1]`` distance driven during this step, metres."""
 STEP_TIME_KEY = "elapsed_s"
 """The environment's ``float32 [1]`` simulated time of this step, seconds."""
 NAV_FAILED_KEY = "nav_failed"
@@ -81,7 +83,7 @@ class TravelPenalty(ScaledReadingPenalty):
     ``("reward_terms", "travel")`` and adds it into ``"reward"``. The paper's
     ``r_a = -B(p_1, ..., p_i)`` is the length of the whole path so far, so the penalty of a step
     grows as the episode goes on; pass a per-step distance key (``"travel_m"``) for the
-    step-length reading instead.
+    step-length reading instead (:data:`STEP_TRAVEL_KEY`; ``ChainConfig.travel_reading``).
 
     Args:
         scale: penalty per metre (default 1.0; must be finite).

@@ -23,5 +23,6 @@ chain:
   layout_alpha: 1.0
   layout_depth: 3
   travel_scale: 0.03
+  travel_reading: episode     # episode: the path so far at every decision (the paper's); step: this drive's
   collision_penalty: -20.0
   frontier_reward_scale: 0.0

@@ -38,8 +38,12 @@ from rasls.transforms import (
     TravelPenalty,
 )
 from rasls.transforms import keys as K
+from rasls.transforms.penalties import EPISODE_TRAVEL_KEY, STEP_TRAVEL_KEY
 from rasls.transforms.reward_term import ClearReward
 from rasls.transforms.viewpoint_graph import NODE_FEATURE_NAMES, ViewpointGraph
+
+TRAVEL_KEYS = {"episode": EPISODE_TRAVEL_KEY, "step": STEP_TRAVEL_KEY}
+"""The entry the travel term reads for each ``ChainConfig.travel_reading``."""
 
 SEMANTIC_FEATURES = 1
 """Columns the semantic code adds to ``node_features`` (:class:`SemanticPrimeEncoding`)."""
@@ -165,7 +169,7 @@ def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:
                                            chain.map_reward_open_kernel, chain.map_reward_scale))
     if chain.semantics:
         parts.append(LayoutMatchReward(chain.layout_alpha, chain.layout_depth))
-    parts.append(TravelPenalty(chain.travel_scale))
+    parts.append(TravelPenalty(chain.travel_scale, TRAVEL_KEYS[chain.travel_reading]))
     if chain.time_scale > 0:
         parts.append(TimePenalty(chain.time_scale))
     parts.append(CollisionPenalty(chain.collision_penalty))
