@@ -15,7 +15,8 @@ again under the oracle, and reports what ``python -m rasls.bench slam_suite=true
   excluded) under the pose graph over the same under the oracle, both over all offices, and
   ``decision_step_ratio_per_sim_s`` of the wall time per simulated second (the two back ends
   drive different paths, so steps can differ in length);
-- ``offices``: one row per office (layout, side, ATE, map accuracy, closures, steps).
+- ``offices``: one row per office (layout, side, ATE, map accuracy and where its map is wrong
+  (:func:`~rasls.mapping.metrics.map_errors`), closures, steps).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from rasls.baselines.frontier import NearestFrontierPlanner
 from rasls.config import SlamConfig, WorldConfig
 from rasls.env import RASLSEnv
 from rasls.mapping.loop_audit import false_closure_count, loop_closure_errors
+from rasls.mapping.metrics import map_errors
 from rasls.scene.layouts import Range
 from rasls.scene.model import Scene
 from rasls.scene.procedural import LAYOUT_NAMES, layout_office
@@ -73,7 +75,8 @@ def suite_offices(count: int = len(SUITE_OFFICES)) -> list[Scene]:
 def explore_office(scene: Scene, config: WorldConfig, seed: int = 0) -> dict[str, object]:
     """One nearest-frontier episode in ``scene`` under ``config`` (to success, crash or the step
     budget); returns its ``steps``, ``step_s`` (summed wall seconds of ``env.step``),
-    ``sim_s`` (simulated seconds), ``coverage``, ``ate_m``, ``map_accuracy`` and, with the pose
+    ``sim_s`` (simulated seconds), ``coverage``, ``ate_m``, ``map_accuracy``, ``map_errors``
+    (:func:`~rasls.mapping.metrics.map_errors` of the final belief) and, with the pose
     graph, ``loop_closures``, ``false_loop_closures`` and ``loop_error_max_m`` /
     ``loop_error_max_rad`` (the largest closure errors against the truth)."""
     env = RASLSEnv(scene, config)
@@ -96,6 +99,7 @@ def explore_office(scene: Scene, config: WorldConfig, seed: int = 0) -> dict[str
             "steps": steps, "step_s": step_s, "sim_s": float(td["episode_time_s"]),
             "coverage": float(td["coverage"]), "ate_m": metrics["ate_rmse_m"],
             "map_accuracy": metrics["map_accuracy"],
+            "map_errors": map_errors(env.sim.belief(), env.sim.ground_truth.occupancy),
         }
         slam = env.sim.slam
         if hasattr(slam, "loop_closure_measurements"):
@@ -143,6 +147,7 @@ def slam_suite_figures(offices: int = len(SUITE_OFFICES), seed: int = 0,
             else:
                 row["oracle_coverage"] = figures["coverage"]
                 row["oracle_map_accuracy"] = figures["map_accuracy"]
+                row["oracle_map_errors"] = figures["map_errors"]
                 row["oracle_ate_m"] = figures["ate_m"]
                 row["oracle_step_s"] = figures["step_s"]
                 row["oracle_steps"] = figures["steps"]

@@ -13,6 +13,8 @@ import math
 import gtsam
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from rasls.config import (
     ConfigError,
@@ -25,7 +27,12 @@ from rasls.config import (
 )
 from rasls.env.simulation import OfficeSimulation, map_grid_for
 from rasls.mapping import FREE, OCCUPIED, UNKNOWN
-from rasls.mapping.metrics import absolute_trajectory_error, map_accuracy
+from rasls.mapping.metrics import (
+    MAP_ERROR_KINDS,
+    absolute_trajectory_error,
+    map_accuracy,
+    map_errors,
+)
 from rasls.mapping.odometry import noisy_odometry
 from rasls.mapping.pose_graph import PoseGraphSlam
 from rasls.mapping.scan_matching import (
@@ -492,6 +499,33 @@ def test_map_accuracy():
     belief[1, 4] = FREE           # beyond the raster: free, right
     assert map_accuracy(belief, truth) == pytest.approx(9 / 10)
     assert math.isnan(map_accuracy(np.zeros((2, 2), np.uint8), truth))
+
+
+def test_map_errors_sort_each_wrong_cell_by_what_the_truth_has_around_it():
+    truth = np.full((5, 6), FREE, dtype=np.uint8)
+    truth[:, 3:] = OCCUPIED                 # a wall from column 3, three cells thick
+    belief = truth.copy()
+    belief[0, 0] = UNKNOWN
+    belief[1, 2] = OCCUPIED                 # the wall a cell too thick
+    belief[3, 0] = OCCUPIED                 # a return two cells from the wall
+    belief[2, 3] = FREE                     # a beam through the wall's face
+    belief[2, 4] = FREE                     # ...and through its middle
+    errors = map_errors(belief, truth)
+    assert errors == {"occupied_beside_wall": 1 / 29, "occupied_in_free_space": 1 / 29,
+                      "free_on_wall_edge": 1 / 29, "free_inside_wall": 1 / 29}
+    assert all(math.isnan(v) for v in map_errors(np.zeros((2, 2), np.uint8), truth).values())
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_map_error_shares_sum_to_the_inaccuracy(seed):
+    rng = np.random.default_rng(seed)
+    truth = rng.choice([FREE, OCCUPIED], size=(7, 9), p=[0.7, 0.3]).astype(np.uint8)
+    belief = rng.choice([UNKNOWN, FREE, OCCUPIED], size=(8, 9)).astype(np.uint8)
+    belief[0, 0] = FREE
+    errors = map_errors(belief, truth)
+    assert set(errors) == set(MAP_ERROR_KINDS)
+    assert sum(errors.values()) == pytest.approx(1.0 - map_accuracy(belief, truth))
 
 
 # ------------------------------------------------------------------ config

@@ -172,6 +172,10 @@ def test_suite_figures_on_a_tiny_office():
     assert figures["false_loop_closures"] == 0
     assert 0.9 < figures["map_accuracy_min"] <= 1.0
     assert figures["decision_step_ratio"] > 0
+    # Where each map is wrong accounts for all of its inaccuracy.
+    for prefix in ("", "oracle_"):
+        assert sum(row[f"{prefix}map_errors"].values()) == pytest.approx(
+            1.0 - row[f"{prefix}map_accuracy"])
 
 
 def test_the_suite_explores_the_corridor_maps_when_asked(monkeypatch, capsys):

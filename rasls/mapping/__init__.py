@@ -9,7 +9,7 @@ from typing import Any
 from rasls.mapping.cells import BELIEF_DTYPE, FREE, OCCUPIED, UNKNOWN
 from rasls.mapping.frontiers import FrontierCluster, frontier_clusters, frontier_mask
 from rasls.mapping.grid import GridGeometry
-from rasls.mapping.metrics import absolute_trajectory_error, map_accuracy
+from rasls.mapping.metrics import absolute_trajectory_error, map_accuracy, map_errors
 from rasls.mapping.occupancy import OccupancyGrid, segment_cells
 from rasls.mapping.odometry import noisy_odometry
 from rasls.mapping.scan_matching import (
@@ -67,6 +67,7 @@ __all__ = [
     "frontier_clusters",
     "frontier_mask",
     "map_accuracy",
+    "map_errors",
     "match_scan",
     "noisy_odometry",
     "relative_pose",

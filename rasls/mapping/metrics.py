@@ -69,3 +69,64 @@ def map_accuracy(belief: np.ndarray, truth: np.ndarray) -> float:
     if n_known == 0:
         return float("nan")
     return float(np.count_nonzero(known & (belief == laid))) / n_known
+
+
+MAP_ERROR_KINDS = ("occupied_beside_wall", "occupied_in_free_space", "free_on_wall_edge",
+                   "free_inside_wall")
+"""Keys of :func:`map_errors`, the four ways a known belief cell can disagree with the truth."""
+
+
+def map_errors(belief: np.ndarray, truth: np.ndarray) -> dict[str, float]:
+    """Where the belief disagrees with the truth, as shares of its known cells (the four shares
+    sum to ``1 - map_accuracy(belief, truth)``; all ``nan`` when no cell is known).
+
+    - ``occupied_beside_wall``: drawn OCCUPIED on a free cell that touches (8-neighbourhood) a
+      truly occupied one: a wall or piece of furniture drawn a cell too thick or a cell off;
+    - ``occupied_in_free_space``: drawn OCCUPIED on a free cell with no occupied neighbour: a
+      wall drawn more than a cell from where it stands (a pose error) or a spurious return;
+    - ``free_on_wall_edge``: drawn FREE on an occupied cell that touches a free one: a beam
+      taken through the edge of a wall;
+    - ``free_inside_wall``: drawn FREE on an occupied cell surrounded by occupied ones.
+
+    ``truth`` is laid on the belief's grid as in :func:`map_accuracy`.
+
+    Example:
+        >>> truth = np.array([[1, 1, 2, 2, 2]] * 3, dtype=np.uint8)   # a wall from column 2
+        >>> belief = np.array([[2, 2, 2, 2, 2],
+        ...                    [1, 1, 2, 2, 2],
+        ...                    [0, 1, 1, 1, 2]], dtype=np.uint8)
+        >>> [round(share * 14, 6) for share in map_errors(belief, truth).values()]  # 14 known
+        [1.0, 1.0, 1.0, 1.0]
+    """
+    belief = np.asarray(belief)
+    truth = np.asarray(truth)
+    if belief.ndim != 2 or truth.ndim != 2:
+        raise ValueError(f"map_errors: belief and truth must be 2-D, got {belief.shape} and "
+                         f"{truth.shape}")
+    occupied = np.zeros(belief.shape, dtype=bool)
+    h, w = min(truth.shape[0], belief.shape[0]), min(truth.shape[1], belief.shape[1])
+    occupied[:h, :w] = truth[:h, :w] == OCCUPIED
+    known = (belief == FREE) | (belief == OCCUPIED)
+    n_known = int(np.count_nonzero(known))
+    if n_known == 0:
+        return dict.fromkeys(MAP_ERROR_KINDS, float("nan"))
+    beside_occupied = _touches(occupied)
+    beside_free = _touches(~occupied)
+    drawn_occupied = (belief == OCCUPIED) & ~occupied
+    drawn_free = (belief == FREE) & occupied
+    counts = (drawn_occupied & beside_occupied, drawn_occupied & ~beside_occupied,
+              drawn_free & beside_free, drawn_free & ~beside_free)
+    return {kind: float(np.count_nonzero(cells)) / n_known
+            for kind, cells in zip(MAP_ERROR_KINDS, counts, strict=True)}
+
+
+def _touches(cells: np.ndarray) -> np.ndarray:
+    """Bool mask of the cells with one of ``cells`` in their 8-neighbourhood (themselves
+    included)."""
+    padded = np.pad(cells, 1)
+    out = np.zeros(cells.shape, dtype=bool)
+    rows, cols = cells.shape
+    for dr in (0, 1, 2):
+        for dc in (0, 1, 2):
+            out |= padded[dr:dr + rows, dc:dc + cols]
+    return out
