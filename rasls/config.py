@@ -811,17 +811,22 @@ class ChainConfig:
     map_reward_open_kernel: int = 3
     layout_alpha: float = 1.0
     layout_depth: int = 3
-    travel_scale: float = 0.03
-    """``r_a`` per metre of the episode's cumulative path (the paper leaves the scale open). At
-    0.01 the first reach-slot policies drove 50 % farther than nearest frontier on the test
-    offices (the term was about a seventh of the map reward per step); 0.03 makes a metre
-    driven early cost about what a third of a square metre seen is worth over ten steps."""
-    travel_reading: str = "episode"
-    """What the travel term reads at each decision (:data:`TRAVEL_READINGS`): ``episode``, the
-    path since the episode began (the paper's ``r_a = -B(p_1, ..., p_i)``: every metre is paid
-    again at every later decision, so each further decision costs the path so far, and a policy
-    saves by making fewer, longer drives), or ``step``, this decision's drive only (each metre
-    paid once, ``travel_scale`` per metre: the episode's total is its path times the scale)."""
+    travel_scale: float = 0.3
+    """``r_a`` per metre of what :attr:`travel_reading` reads (the paper leaves the scale open).
+    With ``step`` (the default), 0.3 per metre driven, each metre paid once: about what the
+    paper's reading at 0.03 summed to over a training episode. With ``episode`` (the ``paper``
+    experiment), 0.03 per metre of the path so far: at 0.01 the first reach-slot policies drove
+    50 % farther than nearest frontier on the test offices."""
+    travel_reading: str = "step"
+    """What the travel term reads at each decision (:data:`TRAVEL_READINGS`): ``step`` (the
+    default), this decision's drive only (each metre paid once, ``travel_scale`` per metre: the
+    episode's total is its path times the scale), or ``episode``, the path since the episode
+    began (the paper's ``r_a = -B(p_1, ..., p_i)``: every metre is paid again at every later
+    decision, so each decision's reward depends on a path the policy does not observe, and a
+    policy saves by making fewer, longer drives). Trained on seed 0 with the default slots,
+    ``step`` at 0.3 explored the validation offices in 137.8 s against 151.2 s for ``episode``
+    at 0.03 and the test offices in 294.3 against 292.0 s, with the same successes (README,
+    *Reproducing the paper's comparison*)."""
     time_scale: float = 0.0
     """Reward per simulated second of a decision's drive, subtracted (0 drops the term, as the
     paper has it): the square metres of new area one second must reveal to pay for itself

@@ -57,6 +57,9 @@ def test_every_experiment_composes_and_validates(experiment):
         assert settings.optim.alpha_lr == pytest.approx(1e-4)
         assert settings.optim.eval_max_decision_steps == 32
         assert chain.lattice_rows * chain.lattice_cols == 900
+        assert (chain.travel_reading, chain.travel_scale) == ("episode", pytest.approx(0.03))
+    else:  # every metre driven is paid once
+        assert (chain.travel_reading, chain.travel_scale) == ("step", pytest.approx(0.3))
 
 
 @pytest.mark.parametrize(("override", "needle"), [

@@ -22,7 +22,9 @@ chain:
   map_reward_threshold: 0.18
   layout_alpha: 1.0
   layout_depth: 3
-  travel_scale: 0.03
-  travel_reading: episode     # episode: the path so far at every decision (the paper's); step: this drive's
+  # The travel term: travel_scale per metre of what travel_reading reads, step (this decision's
+  # drive, each metre paid once) or episode (the path so far at every decision: the paper's).
+  travel_scale: 0.3
+  travel_reading: step
   collision_penalty: -20.0
   frontier_reward_scale: 0.0

@@ -10,6 +10,10 @@ env:
   world:
     episode:
       max_decision_steps: 64
+  chain:
+    # The paper's travel term: the path so far, charged at every decision.
+    travel_reading: episode
+    travel_scale: 0.03
 optim:
   value_lr: 1.0e-5
   alpha_lr: 1.0e-4
