@@ -184,7 +184,7 @@ def main(args: EvaluateArgs) -> int:
             raise ValueError(f"scenes={args.scenes} is a floor-plan image: give "
                              "resolution=<metres per pixel> (or load it through a map_server "
                              "YAML file)")
-        methods = resolve_checkpoints(args.methods, args.checkpoint, args.slots)
+        methods = resolve_checkpoints(args.methods, args.checkpoint, args.slots, args.world)
         scenes = resolve_scenes(args.scenes, image_resolution_m=args.resolution or None,
                                 image_start=args.image_start())
         for scene in scenes:  # refuse a scene that cannot run before any episode is written

@@ -146,10 +146,11 @@ class GrowingMapEnv(StubEnv):
 
 
 def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8,
-                far_order: str | None = "mixed") -> Path:
+                far_order: str | None = "mixed", world: dict | None = None) -> Path:
     """An untrained ``<name>.pt`` policy file in ``folder`` on the standard chain (the default
     decision slots, or the paper's with ``far_slots=0``; ``far_order=None`` leaves the order
-    out, as files written before it was a setting do)."""
+    out, as files written before it was a setting do; ``world`` is the training world it
+    records, by default pose-graph SLAM only)."""
     from rasls.models import make_actor, model_config, save_policy
 
     features = 5 if semantics else 4
@@ -160,4 +161,4 @@ def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8,
     return save_policy(folder / f"{name}.pt", make_actor(model_config("cpu"), features, 20),
                        model_config("cpu"), features, 20,
                        chain,
-                       {"slam": {"backend": "pose_graph"}})
+                       world if world is not None else {"slam": {"backend": "pose_graph"}})

@@ -351,6 +351,31 @@ def test_a_policy_of_another_slot_design_is_refused_naming_both(tmp_path, capsys
     assert main([*args, "slots=any", f"out={tmp_path / 'any'}"]) == 0
 
 
+def test_a_policy_trained_in_another_world_is_run_with_a_warning_naming_what_differs(tmp_path):
+    import dataclasses
+    import warnings
+
+    from rasls.config import WorldConfig
+    from rasls.evaluation.methods import resolve_checkpoints
+
+    world = WorldConfig()
+    recorded = {section: dataclasses.asdict(getattr(world, section))
+                for section in ("robot", "lidar", "camera", "detector", "mapping")}
+    same = tiny_policy(tmp_path / "same", "rasls", semantics=True,
+                       world={**recorded, "slam": {"backend": "oracle"}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the whole recorded world, equal here: no warning
+        (method,) = resolve_checkpoints(["rasls"], str(same), "reach", world)
+    assert method.checkpoint == same
+    recorded["lidar"]["max_range_m"] = 5.0
+    other = tiny_policy(tmp_path / "other", "rasls", semantics=True, world=recorded)
+    with pytest.warns(UserWarning) as caught:
+        resolve_checkpoints(["rasls"], str(other), "reach", world)
+    (message,) = [str(w.message) for w in caught]
+    assert "lidar.max_range_m: 5.0 in training, 3.5 here" in message
+    assert "camera" not in message and "robot" not in message
+
+
 def test_a_policy_of_the_earlier_far_target_order_is_refused_naming_both(tmp_path):
     from rasls.evaluation.methods import MethodError, resolve_checkpoints
 

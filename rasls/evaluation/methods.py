@@ -23,10 +23,11 @@ span the seeds (:mod:`rasls.evaluation.intervals`).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import re
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -187,7 +188,7 @@ def check_slot_design(name: str, path: Path, chain: dict[str, Any], slots: str) 
 
 
 def resolve_checkpoints(methods: Sequence[str], checkpoint: str,
-                        slots: str = "any") -> list[Method]:
+                        slots: str = "any", world: WorldConfig | None = None) -> list[Method]:
     """The methods named in ``methods`` with the policy files of the learned ones.
 
     ``checkpoint`` is ``""`` (no learned method may be asked for), a policy file or a training
@@ -195,7 +196,9 @@ def resolve_checkpoints(methods: Sequence[str], checkpoint: str,
     ``<method>.pt`` files or, for a method without one, ``<method>_seed<N>.pt`` files (one
     :class:`Method` per seed, in seed order, labelled ``seed<N>``). Every file is opened here,
     so a missing or damaged one, or one trained on another decision-slot design than ``slots``
-    (:func:`check_slot_design`), is refused before any episode runs.
+    (:func:`check_slot_design`), is refused before any episode runs; one trained in another
+    world than ``world`` (default :class:`~rasls.config.WorldConfig`) is accepted with a warning
+    that names the settings that differ (:func:`world_differences`).
 
     Raises:
         UnknownMethodError: an unknown method, or none.
@@ -229,7 +232,7 @@ def resolve_checkpoints(methods: Sequence[str], checkpoint: str,
                 except ValueError as err:
                     raise MethodError(f"method {name!r}: {err}") from err
                 check_slot_design(name, path, meta["chain"], slots)
-                _warn_about_world(name, path, meta["world"])
+                _warn_about_world(name, path, meta["world"], world or WorldConfig())
     return [Method(m, path, label) for m in methods
             for label, path in files.get(m, {"": None}).items()]
 
@@ -247,9 +250,44 @@ def _policies_in(folder: Path, name: str) -> dict[str, Path]:
     return {f"seed{seed}": path for seed, path in seeds}
 
 
-def _warn_about_world(name: str, path: Path, world: dict[str, Any]) -> None:
-    others = sorted(set(world) - set(WORLD_KEYS_SET_BY_EVALUATION))
-    if others:
-        warnings.warn(f"method {name!r}: {path} was trained with world overrides {others}, "
-                      "which this evaluation does not apply (every method runs in the same "
-                      "world)", stacklevel=3)
+def world_differences(trained: Mapping[str, Any], world: WorldConfig) -> list[str]:
+    """The settings of a policy's training world (its file's ``world``: sections of
+    :class:`~rasls.config.WorldConfig` as mappings) that differ from ``world``, as
+    ``"section.key: trained value, here value"``, leaving out the sections the evaluation sets
+    for every method (:data:`WORLD_KEYS_SET_BY_EVALUATION`) and sections ``world`` lacks.
+
+    Example:
+        >>> world_differences({"lidar": {"max_range_m": 5.0, "num_beams": 360},
+        ...                    "slam": {"backend": "oracle"}}, WorldConfig())
+        ['lidar.max_range_m: 5.0 in training, 3.5 here']
+    """
+    here = dataclasses.asdict(world)
+    differences = []
+    for section in sorted(set(trained) - set(WORLD_KEYS_SET_BY_EVALUATION)):
+        values = trained[section]
+        if section not in here or not isinstance(values, Mapping):
+            continue
+        for key in sorted(values):
+            ours = here[section].get(key)
+            if _plain(values[key]) != _plain(ours):
+                differences.append(f"{section}.{key}: {values[key]!r} in training, "
+                                   f"{ours!r} here")
+    return differences
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with tuples as lists, so that a YAML list and a config tuple compare equal."""
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def _warn_about_world(name: str, path: Path, trained: Mapping[str, Any],
+                      world: WorldConfig) -> None:
+    differences = world_differences(trained, world)
+    if differences:
+        warnings.warn(f"method {name!r}: {path} was trained in another world than this "
+                      f"evaluation's, which every method runs in: {'; '.join(differences)}",
+                      stacklevel=3)
