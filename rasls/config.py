@@ -762,9 +762,6 @@ class WorldConfig:
 
 
 FAR_ORDERS: tuple[str, ...] = ("mixed", "utility_per_metre", "utility")
-TRAVEL_READINGS: tuple[str, ...] = ("episode", "step")
-"""Values of :attr:`ChainConfig.travel_reading`: the path the travel term prices at each
-decision, the episode's so far (the paper's) or this decision's drive."""
 """Values of :attr:`ChainConfig.far_order`, how the viewpoint graph ranks far targets before
 the separation rule thins them:
 
@@ -774,6 +771,10 @@ the separation rule thins them:
 - ``mixed`` (the default): the two in turn, so the slots hold both the cheapest views and the
   richest ones and the policy weighs the drive against the view."""
 
+TRAVEL_READINGS: tuple[str, ...] = ("step", "episode")
+"""Values of :attr:`ChainConfig.travel_reading`: the path the travel term prices at each
+decision, this decision's drive (the default) or the episode's so far (the paper's)."""
+
 SEMANTIC_NORMALIZATIONS: tuple[str, ...] = ("scaled", "log", "index")
 """Values of :attr:`ChainConfig.semantic_normalization` (see
 :data:`rasls.transforms.semantic.NORMALIZATIONS`)."""
@@ -782,7 +783,9 @@ SEMANTIC_NORMALIZATIONS: tuple[str, ...] = ("scaled", "log", "index")
 @dataclass
 class ChainConfig:
     """The standard transform chain (:mod:`rasls.env.chain`): the graph, the semantic code and
-    the reward terms (paper defaults)."""
+    the reward terms. The defaults are the project's design (the reach slots, the travel term
+    per metre driven); the ``paper`` chain and experiment set the paper's graph and travel
+    term."""
 
     lattice_rows: int = 30
     lattice_cols: int = 30
