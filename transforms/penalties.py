@@ -2,7 +2,9 @@
 
 - :class:`TravelPenalty` — ``r_a = -B(p_1, ..., p_i)``: minus the distance travelled *since the
   episode began* (not during the step), so the penalty grows with every step, as the paper says
-  ("with the growth of iteration steps, the penalty term will become larger").
+  ("with the growth of iteration steps, the penalty term will become larger"); given the
+  per-step distance (:data:`STEP_TRAVEL_KEY`), as the standard chain reads it by default
+  (``ChainConfig.travel_reading``), it charges each step's own drive instead.
 - :class:`TimePenalty` — ``-scale`` per simulated second of the step's drive: a price on the
   exploration time that the evaluation reports, which the paper's reward leaves out (off in the
   standard chain unless ``ChainConfig.time_scale > 0``).
