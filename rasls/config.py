@@ -816,8 +816,9 @@ class ChainConfig:
     layout_depth: int = 3
     travel_scale: float = 0.3
     """``r_a`` per metre of what :attr:`travel_reading` reads (the paper leaves the scale open).
-    With ``step`` (the default), 0.3 per metre driven, each metre paid once: about what the
-    paper's reading at 0.03 summed to over a training episode. With ``episode`` (the ``paper``
+    With ``step`` (the default), 0.3 per metre driven, each metre paid once: by an estimate from
+    the logged travel term, about what the paper's reading at 0.03 summed to over a training
+    episode. With ``episode`` (the ``paper``
     experiment), 0.03 per metre of the path so far: at 0.01 the first reach-slot policies drove
     50 % farther than nearest frontier on the test offices."""
     travel_reading: str = "step"

@@ -119,6 +119,13 @@ def test_the_travel_term_reads_the_path_so_far_or_the_drive_alone():
         torch.testing.assert_close(term, -scale * paid_m)
 
 
+def test_every_travel_reading_has_an_entry_to_read():
+    from rasls.config import TRAVEL_READINGS
+    from rasls.env.chain import TRAVEL_KEYS
+
+    assert set(TRAVEL_KEYS) == set(TRAVEL_READINGS)
+
+
 def test_an_unknown_travel_reading_is_refused_by_name():
     with pytest.raises(ConfigError, match="travel_reading"):
         ChainConfig(travel_reading="total")

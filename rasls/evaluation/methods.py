@@ -276,12 +276,9 @@ def world_differences(trained: Mapping[str, Any], world: WorldConfig) -> list[st
 
 
 def _plain(value: Any) -> Any:
-    """``value`` with tuples as lists, so that a YAML list and a config tuple compare equal."""
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
-    return value
+    """``value`` with tuples as lists, so that a recorded list and a config tuple compare equal
+    (world sections hold numbers, strings and flat sequences only)."""
+    return list(value) if isinstance(value, tuple) else value
 
 
 def _warn_about_world(name: str, path: Path, trained: Mapping[str, Any],

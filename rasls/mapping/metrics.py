@@ -6,6 +6,7 @@ so the estimate and the truth share their frame.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from rasls.mapping.cells import FREE, OCCUPIED
@@ -71,6 +72,9 @@ def map_accuracy(belief: np.ndarray, truth: np.ndarray) -> float:
     return float(np.count_nonzero(known & (belief == laid))) / n_known
 
 
+EIGHT_NEIGHBOURS = np.ones((3, 3), dtype=np.uint8)
+"""Structuring element of a cell and its 8 neighbours."""
+
 MAP_ERROR_KINDS = ("occupied_beside_wall", "occupied_in_free_space", "free_on_wall_edge",
                    "free_inside_wall")
 """Keys of :func:`map_errors`, the four ways a known belief cell can disagree with the truth."""
@@ -122,11 +126,5 @@ def map_errors(belief: np.ndarray, truth: np.ndarray) -> dict[str, float]:
 
 def _touches(cells: np.ndarray) -> np.ndarray:
     """Bool mask of the cells with one of ``cells`` in their 8-neighbourhood (themselves
-    included)."""
-    padded = np.pad(cells, 1)
-    out = np.zeros(cells.shape, dtype=bool)
-    rows, cols = cells.shape
-    for dr in (0, 1, 2):
-        for dc in (0, 1, 2):
-            out |= padded[dr:dr + rows, dc:dc + cols]
-    return out
+    included); outside the grid counts as not one of them."""
+    return cv2.dilate(cells.view(np.uint8), EIGHT_NEIGHBOURS).view(bool)
