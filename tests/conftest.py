@@ -65,6 +65,17 @@ RAY_CPUS = 2
 collectors or evaluation workers."""
 
 
+RAY_FIXTURES = ("ray_instance", "ray_head")
+"""Fixtures that start Ray (in this process or as a head beside it)."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the tests that start Ray after every other test: once this process has started Ray,
+    its gRPC threads make children forked afterwards abort (``ParallelEnv`` and the collectors
+    fork), so no fork may follow the first Ray test."""
+    items.sort(key=lambda item: any(name in item.fixturenames for name in RAY_FIXTURES))
+
+
 @pytest.fixture(scope="session")
 def ray_instance():
     """One local Ray instance of :data:`RAY_CPUS` CPUs for every test that needs Ray (skipped
