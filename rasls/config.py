@@ -838,6 +838,11 @@ class ChainConfig:
     collision_penalty: float = -20.0
     frontier_reward_scale: float = 0.0
     """The ARiADNE-style reward per removed frontier cell (0: not in the chain)."""
+    finish_bonus: float = 0.0
+    """Reward on the decision that completes the exploration (coverage reaches
+    ``episode.success_coverage``; :class:`~rasls.transforms.FinishBonus`), 0: not in the chain
+    (the paper has none). ARiADNE pays +20 against 1/50 per frontier cell; the ``ariadne``
+    experiment keeps that ratio, 10 at 0.01 per frontier cell."""
 
     def __post_init__(self) -> None:
         for name, least in (("lattice_rows", 2), ("lattice_cols", 2), ("neighbours", 1),
@@ -849,7 +854,7 @@ class ChainConfig:
                 self.far_slots)
         require_positive(self, "utility_scale", "visited_radius_m", "far_separation_m")
         require_non_negative(self, "map_reward_scale", "travel_scale", "time_scale",
-                             "frontier_reward_scale", "map_reward_threshold")
+                             "frontier_reward_scale", "finish_bonus", "map_reward_threshold")
         require(self.far_order in FAR_ORDERS, "ChainConfig", "far_order",
                 f"must be one of {FAR_ORDERS}", self.far_order)
         require(self.travel_reading in TRAVEL_READINGS, "ChainConfig", "travel_reading",

@@ -58,6 +58,21 @@ def test_ablations_come_from_the_config():
         env.close()
 
 
+def test_the_finish_bonus_pays_the_decision_that_completes_the_exploration():
+    # A success criterion the first scan already meets: the first decision ends the episode.
+    env = rasls.make_env("val", chain={"finish_bonus": 10.0},
+                         episode={"max_decision_steps": 3, "success_coverage": 0.01})
+    env.set_seed(0)
+    check_env_specs(env)
+    td = env.rollout(3)
+    assert td.shape == (1,) and bool(td["next", "terminated"].item())
+    assert td["next", "reward_terms", "finish"].item() == 10.0
+    terms = td["next", "reward_terms"]
+    torch.testing.assert_close(td["next", "reward"], sum(terms[k] for k in terms.keys()))  # noqa: SIM118
+    assert "finish" not in rasls.make_env("val", **SHORT).rollout(1)["next", "reward_terms"].keys()  # noqa: SIM118
+    env.close()
+
+
 def test_bad_chain_values_are_refused_by_name():
     with pytest.raises(ConfigError, match=r"ChainConfig\.neighbours"):
         ChainConfig(neighbours=0)
@@ -65,6 +80,8 @@ def test_bad_chain_values_are_refused_by_name():
         ChainConfig(semantic_normalization="cubic")
     with pytest.raises(ConfigError, match=r"ChainConfig\.time_scale"):
         ChainConfig(time_scale=-1.0)
+    with pytest.raises(ConfigError, match=r"ChainConfig\.finish_bonus"):
+        ChainConfig(finish_bonus=-10.0)
     with pytest.raises(ConfigError, match="unknown key"):
         rasls.make_env("val", chain={"lattice": 30})
 
@@ -110,6 +127,7 @@ def test_the_travel_term_reads_the_path_so_far_or_the_drive_alone():
         env = rasls.make_env("val", chain={"travel_scale": scale, "travel_reading": reading},
                              **SHORT)
         env.set_seed(2)
+        torch.manual_seed(0)  # the random slots (drawn from torch's generator) that all drive
         rollout = env.rollout(3, break_when_any_done=False)
         env.close()
         term = rollout["next", "reward_terms", "travel"].squeeze(-1)

@@ -49,8 +49,11 @@ def test_every_experiment_composes_and_validates(experiment):
     chain = settings.env.chain
     if experiment in ("no_semantics", "ariadne"):
         assert not chain.semantics
-    if experiment == "ariadne":
+    if experiment == "ariadne":  # ARiADNE's +20 finish against 1/50 per frontier cell
         assert chain.frontier_reward_scale > 0 and chain.map_reward_scale == 0
+        assert chain.finish_bonus == pytest.approx(1000 * chain.frontier_reward_scale)
+    else:
+        assert chain.finish_bonus == 0.0
     if experiment == "paper":
         assert settings.model.preset == "paper"
         assert settings.optim.value_lr == pytest.approx(1e-5)

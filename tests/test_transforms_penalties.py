@@ -14,6 +14,7 @@ from torchrl.envs.utils import check_env_specs
 from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
 from rasls.transforms.penalties import (
     CollisionPenalty,
+    FinishBonus,
     FrontierCountReward,
     TimePenalty,
     TravelPenalty,
@@ -30,6 +31,8 @@ BELIEFS = [
 ]
 TRAVEL = [0.0, 1.5, 4.0]          # cumulative metres after the reset and each step
 FAILED = [False, True, False]     # step 1 fails its navigation
+COVERAGE = [0.3, 0.7, 0.96]       # the last step completes the exploration (success at 0.95)
+SUCCESS_COVERAGE = 0.95
 ENV_REWARD = 1.0
 
 
@@ -43,6 +46,7 @@ class ScriptedEnv(StubEnv):
             episode_travel_m=Unbounded(shape=(1,), dtype=torch.float32),
             nav_failed=Categorical(2, shape=(1,), dtype=torch.bool),
             collision=Categorical(2, shape=(1,), dtype=torch.bool),
+            coverage=Bounded(0.0, 1.0, shape=(1,), dtype=torch.float32),
         ), full_done=True)
 
     def _frame(self, done: bool) -> TensorDict:
@@ -52,6 +56,7 @@ class ScriptedEnv(StubEnv):
             "episode_travel_m": torch.tensor([TRAVEL[i]]),
             "nav_failed": torch.tensor([FAILED[i]]),
             "collision": torch.tensor([False]),
+            "coverage": torch.tensor([COVERAGE[i]]),
             "done": torch.tensor([done]), "terminated": torch.tensor([done]),
             "truncated": torch.tensor([False]),
         }, batch_size=[])
@@ -73,7 +78,8 @@ def _pair(i: int, reward: float | None = ENV_REWARD) -> tuple[TensorDict, Tensor
         return TensorDict({"belief": torch.from_numpy(BELIEFS[j].copy()),
                            "episode_travel_m": torch.tensor([TRAVEL[j]]),
                            "nav_failed": torch.tensor([FAILED[j]]),
-                           "collision": torch.tensor([False])}, batch_size=[])
+                           "collision": torch.tensor([False]),
+                           "coverage": torch.tensor([COVERAGE[j]])}, batch_size=[])
     t, t1 = td(i), td(i + 1)
     if reward is not None:
         t1["reward"] = torch.tensor([reward])
@@ -123,6 +129,25 @@ def test_collision_penalty_with_another_flag_and_value() -> None:
     assert CollisionPenalty(-5.0, "collision")._step(t, t1)["reward_terms", "collision"] == -5.0
 
 
+def test_finish_bonus_on_the_step_that_reaches_the_success_coverage_only() -> None:
+    finish = FinishBonus(bonus=10.0, success_coverage=SUCCESS_COVERAGE)
+    assert finish._step(*_pair(0))["reward_terms", "finish"].item() == 0.0   # 0.3 -> 0.7
+    out = finish._step(*_pair(1))                                            # 0.7 -> 0.96
+    assert out["reward_terms", "finish"].item() == 10.0
+    assert out["reward"].item() == ENV_REWARD + 10.0
+    t, t1 = _pair(1)
+    t1["coverage"] = torch.tensor([SUCCESS_COVERAGE])  # exactly the criterion is a success
+    assert finish._step(t, t1)["reward_terms", "finish"].item() == 10.0
+    t1["coverage"] = torch.tensor([0.9499])
+    assert finish._step(t, t1)["reward_terms", "finish"].item() == 0.0
+
+
+@pytest.mark.parametrize("coverage", [0.0, 1.2, float("nan")])
+def test_finish_bonus_refuses_a_success_coverage_outside_0_1(coverage: float) -> None:
+    with pytest.raises(ValueError, match="FinishBonus: 'success_coverage'"):
+        FinishBonus(10.0, coverage)
+
+
 def test_removed_frontier_count_by_hand() -> None:
     assert removed_frontier_count(BELIEFS[0], BELIEFS[1]) == 4
     assert removed_frontier_count(BELIEFS[1], BELIEFS[2]) == 4
@@ -163,14 +188,16 @@ def test_missing_input_key_is_named() -> None:
 
 @pytest.mark.parametrize("make", [lambda: TravelPenalty(scale=float("nan")),
                                   lambda: CollisionPenalty(penalty=float("inf")),
-                                  lambda: FrontierCountReward(scale=float("-inf"))])
+                                  lambda: FrontierCountReward(scale=float("-inf")),
+                                  lambda: FinishBonus(float("inf"), SUCCESS_COVERAGE)])
 def test_non_finite_parameters_are_refused(make) -> None:
     with pytest.raises(ValueError, match="must be finite"):
         make()
 
 
 def test_reset_writes_zero_terms() -> None:
-    for transform in (TravelPenalty(), CollisionPenalty(), FrontierCountReward()):
+    for transform in (TravelPenalty(), CollisionPenalty(), FrontierCountReward(),
+                      FinishBonus(10.0, SUCCESS_COVERAGE)):
         out = transform._reset(TensorDict({}, []), TensorDict({}, [3]))
         assert out[transform.term_key].shape == (3, 1)
         assert not out[transform.term_key].any()
@@ -181,6 +208,7 @@ def test_reset_writes_zero_terms() -> None:
     (TravelPenalty(scale=0.5), "travel", [-0.75, -2.0]),
     (CollisionPenalty(), "collision", [-20.0, 0.0]),
     (FrontierCountReward(scale=0.25), "frontier", [1.0, 1.0]),
+    (FinishBonus(10.0, SUCCESS_COVERAGE), "finish", [0.0, 10.0]),
 ])
 def test_in_a_transformed_env(transform: RewardTermTransform, key: str,
                               expected: list[float]) -> None:

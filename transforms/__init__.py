@@ -9,7 +9,13 @@ add into ``"reward"``; put :class:`~torchrl.envs.RewardSum` last.
 from .diffmap import DifferentialMapReward, filter_new_area
 from .graph import GraphAugmentation
 from .layout import DEFAULT_LAYOUT_PRIOR, LayoutMatchReward, layout_match_count
-from .penalties import CollisionPenalty, FrontierCountReward, TimePenalty, TravelPenalty
+from .penalties import (
+    CollisionPenalty,
+    FinishBonus,
+    FrontierCountReward,
+    TimePenalty,
+    TravelPenalty,
+)
 from .reward_term import RewardTermTransform
 from .semantic import DEFAULT_PRIMES, SemanticPrimeEncoding, prime_decode, prime_encode
 from .viewpoint_graph import GraphObservation, ViewpointGraph
@@ -19,6 +25,7 @@ __all__ = [
     "DEFAULT_PRIMES",
     "CollisionPenalty",
     "DifferentialMapReward",
+    "FinishBonus",
     "FrontierCountReward",
     "GraphAugmentation",
     "GraphObservation",

@@ -13,6 +13,10 @@
 - :class:`FrontierCountReward` — the frontier-count reward of ARiADNE-like explorers, for
   baselines and ablations: the number of frontier cells of the belief at ``t`` that are no longer
   frontier cells at ``t+1``, scaled.
+- :class:`FinishBonus` — a fixed reward on the step that completes the exploration (coverage
+  reaches the success criterion), as ARiADNE pays one when its exploration is done: what makes
+  the last, expensive views worth their travel (off in the standard chain unless
+  ``ChainConfig.finish_bonus > 0``).
 
 Each writes its term under ``("reward_terms", <name>)`` and adds it into ``"reward"``
 (see :class:`~.reward_term.RewardTermTransform`).
@@ -33,6 +37,7 @@ from rasls.mapping.frontiers import frontier_mask
 from .keys import BELIEF, REWARD
 from .reward_term import RewardTermTransform
 
+FINISH_TERM = "finish"
 TRAVEL_TERM = "travel"
 TIME_TERM = "time"
 COLLISION_TERM = "collision"
@@ -43,6 +48,8 @@ STEP_TRAVEL_KEY = "travel_m"
 """The environment's ``float32 [1]`` distance driven during this step, metres."""
 STEP_TIME_KEY = "elapsed_s"
 """The environment's ``float32 [1]`` simulated time of this step, seconds."""
+COVERAGE_KEY = "coverage"
+"""The environment's ``float32 [1]`` share of the explorable area known free."""
 NAV_FAILED_KEY = "nav_failed"
 """The environment's ``bool [1]``: this step's navigation did not reach its waypoint."""
 PAPER_COLLISION_PENALTY = -20.0
@@ -217,3 +224,49 @@ class FrontierCountReward(RewardTermTransform):
         b0, b1, batch = self._map_pair(tensordict, next_tensordict)
         counts = [removed_frontier_count(x, y) for x, y in zip(b0, b1, strict=True)]
         return torch.tensor(counts, dtype=torch.float32).reshape(*batch, 1) * self.scale
+
+
+class FinishBonus(RewardTermTransform):
+    """``bonus`` on the step whose coverage at ``t+1`` reaches ``success_coverage``, else 0.
+
+    Reads the coverage at ``t+1`` (``"coverage"`` by default: the share of the explorable area
+    known free), writes ``("reward_terms", "finish")`` and adds it into ``"reward"``. The
+    waypoint environment ends the episode on that step, so the bonus is paid once, and only to
+    an exploration that succeeds. ARiADNE adds ``+20`` when its exploration is done, against
+    ``1/50`` per frontier cell: without such a term, a reward made of new area and a price per
+    metre stops paying once what is left to see is worth less than the drive to it.
+
+    Args:
+        bonus: the reward on the finishing step (must be finite).
+        success_coverage: the coverage that completes the exploration, in ``(0, 1]`` (the
+            episode's ``success_coverage``).
+        in_key: the coverage entry read at ``t+1``.
+        reward_key: the reward entry the term is added into.
+
+    Example:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> finish = FinishBonus(bonus=10.0, success_coverage=0.95)
+        >>> t1 = TensorDict({"coverage": torch.tensor([0.96]), "reward": torch.tensor([1.0])}, [])
+        >>> out = finish._step(TensorDict({}, []), t1)
+        >>> out["reward_terms", "finish"].item(), out["reward"].item()
+        (10.0, 11.0)
+        >>> t1 = TensorDict({"coverage": torch.tensor([0.94]), "reward": torch.tensor([1.0])}, [])
+        >>> finish._step(TensorDict({}, []), t1)["reward"].item()
+        1.0
+    """
+
+    def __init__(self, bonus: float, success_coverage: float, in_key: NestedKey = COVERAGE_KEY,
+                 *, reward_key: NestedKey = REWARD) -> None:
+        owner = type(self).__name__
+        self.bonus = _finite("bonus", owner, bonus)
+        self.success_coverage = _finite("success_coverage", owner, success_coverage)
+        if not 0.0 < self.success_coverage <= 1.0:
+            raise ValueError(f"{owner}: 'success_coverage' must be in (0, 1], got "
+                             f"{self.success_coverage}")
+        super().__init__(FINISH_TERM, in_keys=[in_key], reward_key=reward_key)
+
+    def _term(self, tensordict: TensorDictBase,
+              next_tensordict: TensorDictBase) -> torch.Tensor:
+        coverage = self._read(next_tensordict, self.in_keys[0], "t+1").to(torch.float32)
+        return (coverage >= self.success_coverage).to(torch.float32) * self.bonus

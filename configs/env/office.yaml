@@ -28,3 +28,4 @@ chain:
   travel_reading: step
   collision_penalty: -20.0
   frontier_reward_scale: 0.0
+  finish_bonus: 0.0   # reward on the decision that completes the exploration (0: no term)

@@ -3,7 +3,7 @@
     GraphAugmentation -> SemanticPrimeEncoding -> CatTensors(node_features) -> ClearReward
     -> DifferentialMapReward -> LayoutMatchReward -> TravelPenalty [-> TimePenalty]
     -> CollisionPenalty
-    [-> FrontierCountReward] -> ActionMask -> RewardSum
+    [-> FrontierCountReward] [-> FinishBonus] -> ActionMask -> RewardSum
 
 Each transform writes its own keys; ``CatTensors`` assembles the policy's ``node_features`` from
 the graph's four columns and, with semantics, the semantic column (``[N, 5]``; ``[N, 4]``
@@ -30,6 +30,7 @@ from rasls.mapping.grid import GridGeometry
 from rasls.transforms import (
     CollisionPenalty,
     DifferentialMapReward,
+    FinishBonus,
     FrontierCountReward,
     GraphAugmentation,
     LayoutMatchReward,
@@ -175,6 +176,9 @@ def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:
     parts.append(CollisionPenalty(chain.collision_penalty))
     if chain.frontier_reward_scale > 0:
         parts.append(FrontierCountReward(chain.frontier_reward_scale))
+    if chain.finish_bonus > 0:
+        parts.append(FinishBonus(chain.finish_bonus,
+                                 env.world_config.episode.success_coverage))
     parts += [ActionMask(), RewardSum()]
     return Compose(*parts)
 
