@@ -1,7 +1,7 @@
 experiment_name: ariadne
 seed: 0
 device: cpu
-out_root: runs/long
+out_root: runs/long_finish
 resume: null
 threads: 1
 env:
@@ -180,6 +180,7 @@ env:
     time_scale: 0.0
     collision_penalty: -20.0
     frontier_reward_scale: 0.01
+    finish_bonus: 10.0
   procedural:
     layouts:
     - grid
