@@ -818,9 +818,10 @@ class ChainConfig:
     """``r_a`` per metre of what :attr:`travel_reading` reads (the paper leaves the scale open).
     With ``step`` (the default), 0.3 per metre driven, each metre paid once: by an estimate from
     the logged travel term, about what the paper's reading at 0.03 summed to over a training
-    episode. With ``episode`` (the ``paper``
-    experiment), 0.03 per metre of the path so far: at 0.01 the first reach-slot policies drove
-    50 % farther than nearest frontier on the test offices."""
+    episode (1.0 per metre with a finishing bonus was measured and not kept: README, *Reproducing
+    the paper's comparison*). With ``episode`` (the ``paper`` experiment), 0.03 per metre of the
+    path so far: at 0.01 the first reach-slot policies drove 50 % farther than nearest frontier
+    on the test offices."""
     travel_reading: str = "step"
     """What the travel term reads at each decision (:data:`TRAVEL_READINGS`): ``step`` (the
     default), this decision's drive only (each metre paid once, ``travel_scale`` per metre: the
