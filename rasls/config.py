@@ -802,6 +802,13 @@ class ChainConfig:
     """How far targets are ranked (:data:`FAR_ORDERS`): ``mixed`` (the default),
     ``utility_per_metre`` or ``utility`` (the design the first reach-slot policies trained
     on)."""
+    path_feature: bool = False
+    """Give the policy each node's shortest path along the graph's edges from the current node
+    as a node feature (the paper has none: its policy sees positions only, so a target behind
+    a wall looks as near as one in the open)."""
+    path_scale_m: float = 10.0
+    """The path, metres, that makes the path feature 1 (it is capped at
+    :data:`~rasls.transforms.viewpoint_graph.PATH_FEATURE_CAP`)."""
     utility_scale: float = 100.0
     """Frontier cells that make a node's utility feature 1."""
     visited_radius_m: float = 0.5
@@ -853,7 +860,8 @@ class ChainConfig:
         require(self.far_slots < self.neighbours, "ChainConfig", "far_slots",
                 f"must be below neighbours = {self.neighbours} (at least one nearest slot)",
                 self.far_slots)
-        require_positive(self, "utility_scale", "visited_radius_m", "far_separation_m")
+        require_positive(self, "utility_scale", "visited_radius_m", "far_separation_m",
+                         "path_scale_m")
         require_non_negative(self, "map_reward_scale", "travel_scale", "time_scale",
                              "frontier_reward_scale", "finish_bonus", "map_reward_threshold")
         require(self.far_order in FAR_ORDERS, "ChainConfig", "far_order",

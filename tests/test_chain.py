@@ -58,6 +58,35 @@ def test_ablations_come_from_the_config():
         env.close()
 
 
+def test_the_path_feature_chain_adds_one_column_between_the_graph_and_the_semantics():
+    env = rasls.make_env("val", chain={"path_feature": True}, **SHORT)
+    env.set_seed(0)
+    check_env_specs(env)
+    td = env.rollout(2)
+    features = td["node_features"]
+    assert features.shape[-2:] == (900, 6)
+    assert node_feature_count(ChainConfig(path_feature=True)) == 6
+    # Columns: x, y, utility, visited, path, semantic code.
+    torch.testing.assert_close(features[..., :5], td["node_graph_features"])
+    torch.testing.assert_close(features[..., 5:], td["node_semantic_feature"])
+    current = td["current_node"].squeeze(-1)
+    assert (features[torch.arange(2), current, 4] == 0).all()
+    env.close()
+    with pytest.raises(ConfigError, match="path_scale_m"):
+        ChainConfig(path_scale_m=-1.0)
+
+
+def test_the_slot_design_names_the_path_feature_only_when_it_is_on():
+    from rasls.env.chain import describe_slot_design, named_slot_design, slot_design
+
+    assert "path_feature" not in slot_design({}) and named_slot_design("reach") == slot_design({})
+    design = named_slot_design("reach_path")
+    assert design == {**slot_design({}), "path_feature": True, "path_scale_m": 10.0}
+    assert describe_slot_design(design).endswith(
+        "most frontier per metre and most frontier in turn, graph paths per 10.0 m as a node "
+        "feature")
+
+
 def test_the_finish_bonus_pays_the_decision_that_completes_the_exploration():
     # A success criterion the first scan already meets: the first decision ends the episode.
     env = rasls.make_env("val", chain={"finish_bonus": 10.0},

@@ -351,6 +351,24 @@ def test_a_policy_of_another_slot_design_is_refused_naming_both(tmp_path, capsys
     assert main([*args, "slots=any", f"out={tmp_path / 'any'}"]) == 0
 
 
+def test_a_policy_with_the_path_feature_is_refused_on_the_reach_slots_and_runs_on_its_own(
+        tmp_path, capsys):
+    from rasls.evaluate import main
+
+    policy = tiny_policy(tmp_path, "rasls", semantics=True, path_feature=True)
+    args = [f"scenes={_smallest_val_scene().source}", "methods=[rasls]", f"checkpoint={policy}",
+            "world.episode.max_decision_steps=1", "world.slam.backend=oracle",
+            "animations=false"]
+    assert main([*args, f"out={tmp_path / 'refused'}"]) == 2
+    err = capsys.readouterr().err
+    assert "graph paths per 10.0 m as a node feature" in err  # the file's chain, in words
+    assert "'path_feature': True" in err
+    assert main([*args, "slots=reach_path", f"out={tmp_path / 'own'}"]) == 0
+    # A file that does not record the feature predates it: the reach slots without it.
+    old = tiny_policy(tmp_path / "old", "rasls", semantics=True)
+    assert main([*args[:2], f"checkpoint={old}", *args[3:], f"out={tmp_path / 'old_out'}"]) == 0
+
+
 def test_a_policy_trained_in_another_world_is_run_with_a_warning_naming_what_differs(tmp_path):
     import dataclasses
     import warnings

@@ -594,17 +594,19 @@ def test_every_shipped_experiment_is_tested_and_listed_by_help():
     assert experiments() == sorted(EXPERIMENTS)
 
 
-@pytest.mark.parametrize(("overrides", "far_slots"), [
-    ([], 8), (["chain=paper"], 0), (["experiment=paper"], 0),
-    (["chain=paper", "env.chain.far_slots=4"], 4)])
-def test_the_chain_group_picks_the_decision_slots(overrides, far_slots):
+@pytest.mark.parametrize(("overrides", "far_slots", "path_feature"), [
+    ([], 8, False), (["chain=paper"], 0, False), (["experiment=paper"], 0, False),
+    (["chain=paper", "env.chain.far_slots=4"], 4, False), (["chain=reach_path"], 8, True)])
+def test_the_chain_group_picks_the_decision_slots(overrides, far_slots, path_feature):
     chain = settings_from(composed(overrides)).env.chain
-    assert (chain.neighbours, chain.far_slots) == (20, far_slots)
+    assert (chain.neighbours, chain.far_slots, chain.path_feature) == (20, far_slots,
+                                                                       path_feature)
 
 
 def test_help_lists_the_decision_slot_designs(capsys):
     from rasls.train import main
 
     main(["--help"])
-    assert "(the config group chain, applied before env.chain.* keys): paper, reach." \
+    assert "(the config group chain, applied before env.chain.* keys): paper, reach, " \
+        "reach_path." \
         in capsys.readouterr().out

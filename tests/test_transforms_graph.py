@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from tensordict import TensorDict
+from torchrl.data import Composite
 from torchrl.envs import ActionMask, Compose, SerialEnv, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
@@ -251,14 +252,19 @@ def test_bad_input_is_refused():
         t._inv_call(TensorDict({"action": torch.tensor(0)}, []))
 
 
-@pytest.fixture
-def graph_env():
+def make_graph_env(**graph_kwargs) -> TransformedEnv:
+    """A 4 m x 3 m box room with the graph (8 x 10 lattice, k = 6) and the action mask."""
     config = WorldConfig(episode=EpisodeConfig(max_decision_steps=6, success_coverage=1.0,
                                                crash_after_failures=6),
                          mapping=dataclasses.replace(WorldConfig().mapping, map_size_m=(4.0, 3.0)))
     base = RASLSEnv(box_room(4.0, 3.0, start=(1.0, 1.0, 0.0)), config)
-    graph = GraphAugmentation(base.grid, lattice_shape=(8, 10), k=6)
-    env = TransformedEnv(base, Compose(graph, ActionMask()))
+    graph = GraphAugmentation(base.grid, lattice_shape=(8, 10), k=6, **graph_kwargs)
+    return TransformedEnv(base, Compose(graph, ActionMask()))
+
+
+@pytest.fixture
+def graph_env():
+    env = make_graph_env()
     yield env
     env.close()
 
@@ -535,3 +541,59 @@ def test_graph_distances_walk_edges_both_ways():
     distance = np.empty(4)
     graph_distance_kernel(xy, neighbors, edge, 0, distance)
     assert distance.tolist() == [0.0, 5.0, 6.0, np.inf]
+
+
+def test_the_path_feature_is_the_graph_path_from_the_current_node():
+    """Worked example on the open corner office from node 0 at (0.5, 0.5) (the paths of the
+    per-metre example above): node 1 at 1 m, node 7 at 1.41 m, node 11 at 1.41 + 4 = 5.41 m,
+    the corner 35 at 8.83 m, per ``path_scale_m`` = 4 m; the pocket's node 20, which no edge
+    reaches, gets the cap. The first four columns are those without the feature."""
+    from rasls.transforms.viewpoint_graph import PATH_FEATURE_CAP
+
+    grid, belief = open_corner_office()
+    kwargs = dict(lattice_shape=(6, 6), k=4, sensor_range_m=1.0, unknown_gap_cells=0,
+                  far_slots=2, far_separation_m=1.5)
+    pose = np.array([0.5, 0.5, 0.0])
+    plain = GraphAugmentation(grid, **kwargs).graph_observation(belief, pose)
+    t = GraphAugmentation(grid, path_feature=True, path_scale_m=4.0, **kwargs)
+    g = t.graph_observation(belief, pose)
+    features = g[K.NODE_GRAPH_FEATURES].numpy()
+    assert features.shape == (36, 5)
+    torch.testing.assert_close(g[K.NODE_GRAPH_FEATURES][:, :4], plain[K.NODE_GRAPH_FEATURES])
+    assert g[K.ACTION_NODES].tolist() == plain[K.ACTION_NODES].tolist() == [1, 6, 11, 35]
+    path = features[:, 4]
+    assert path[0] == 0.0
+    np.testing.assert_allclose(path[[1, 7, 11, 35]],
+                               np.array([1.0, 2 ** 0.5, 4 + 2 ** 0.5, 6 + 2 * 2 ** 0.5]) / 4.0,
+                               rtol=1e-6)
+    assert g[K.NODE_MASK][20] and path[20] == PATH_FEATURE_CAP
+    # From the corner, the paths start there: node 35 is 0 and node 0 is 8.83 m away.
+    g = t.graph_observation(belief, np.array([5.5, 5.5, 0.0]))
+    path = g[K.NODE_GRAPH_FEATURES][:, 4].numpy()
+    assert int(g[K.CURRENT_NODE]) == 35 and path[35] == 0.0
+    np.testing.assert_allclose(path[0], (6 + 2 * 2 ** 0.5) / 4.0, rtol=1e-6)
+    assert (path[~g[K.NODE_MASK].numpy()] == 0.0).all()
+    spec = t.transform_observation_spec(Composite())[K.NODE_GRAPH_FEATURES]
+    assert spec.shape == (36, 5) and spec.is_in(g[K.NODE_GRAPH_FEATURES])
+    assert float(spec.space.high[0, 4]) == PATH_FEATURE_CAP
+    with pytest.raises(ValueError, match="path_scale_m must be finite and > 0"):
+        GraphAugmentation(grid, path_feature=True, path_scale_m=0.0, **kwargs)
+
+
+def test_the_path_feature_passes_the_env_specs():
+    env = make_graph_env(path_feature=True, far_slots=2)
+    try:
+        env.set_seed(0)
+        check_env_specs(env)
+        td = env.reset()
+        features = td[K.NODE_GRAPH_FEATURES]
+        assert features.shape[-1] == 5
+        assert features[int(td[K.CURRENT_NODE]), 4] == 0.0
+        active = td[K.NODE_MASK]
+        # An open room: every active node is reached, at least as far as in a straight line.
+        straight = torch.linalg.norm(td[K.NODE_XY] - td[K.NODE_XY][int(td[K.CURRENT_NODE])],
+                                     dim=1)
+        assert (features[active, 4] * 10.0 >= straight[active] - 1e-5).all()
+        assert (features[active, 4] < 1.0).all() and (features[~active] == 0).all()
+    finally:
+        env.close()

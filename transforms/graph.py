@@ -23,6 +23,7 @@ from rasls.mapping.grid import GridGeometry
 from . import keys as K
 from .viewpoint_graph import (
     NODE_FEATURE_NAMES,
+    PATH_FEATURE_CAP,
     GraphObservation,
     ViewpointGraph,
     distance_to_polyline,
@@ -88,7 +89,10 @@ class GraphAugmentation(Transform):
       as TorchRL's ``ActionMask`` needs;
     - ``node_graph_features`` ``float32 [N, 4]`` (:data:`NODE_FEATURE_NAMES`): ``(x, y)``
       normalised to ``[0, 1]`` over the map from the grid origin, ``utility / utility_scale``,
-      visited flag; all zeros for inactive nodes. The policy's ``node_features`` are assembled
+      visited flag; with ``path_feature`` a fifth column (``[N, 5]``), the shortest path along
+      the edges from the current node over ``path_scale_m`` (at most
+      :data:`~rasls.transforms.viewpoint_graph.PATH_FEATURE_CAP`, which nodes no path reaches
+      get); all zeros for inactive nodes. The policy's ``node_features`` are assembled
       from this key (and the semantic column) by one ``CatTensors`` step
       (:func:`rasls.env.chain.standard_transforms`).
 
@@ -118,7 +122,7 @@ class GraphAugmentation(Transform):
         grid: the belief map's geometry.
         lattice_shape, k, robot_radius_m, inflation_margin_m, unknown_gap_cells, sensor_range_m,
             min_utility, utility_scale, visited_radius_m, far_slots, far_separation_m,
-            far_order, incremental: the graph's parameters
+            far_order, path_feature, path_scale_m, incremental: the graph's parameters
             (see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`; metres, cells).
         in_keys: ``[belief, pose, path]`` (default :data:`GRAPH_IN_KEYS`).
         out_keys: ten keys in the order above (default :data:`GRAPH_OUT_KEYS`).
@@ -159,6 +163,8 @@ class GraphAugmentation(Transform):
         far_slots: int = 0,
         far_separation_m: float = 1.5,
         far_order: str = "mixed",
+        path_feature: bool = False,
+        path_scale_m: float = 10.0,
         incremental: bool = True,
         in_keys: Sequence[NestedKey] | None = None,
         out_keys: Sequence[NestedKey] | None = None,
@@ -179,8 +185,8 @@ class GraphAugmentation(Transform):
             inflation_margin_m=inflation_margin_m, unknown_gap_cells=unknown_gap_cells,
             sensor_range_m=sensor_range_m, min_utility=min_utility, utility_scale=utility_scale,
             visited_radius_m=visited_radius_m, far_slots=far_slots,
-            far_separation_m=far_separation_m, far_order=far_order, incremental=incremental,
-            owner=owner)
+            far_separation_m=far_separation_m, far_order=far_order, path_feature=path_feature,
+            path_scale_m=path_scale_m, incremental=incremental, owner=owner)
         super().__init__(in_keys=in_keys, out_keys=out_keys, in_keys_inv=[action_key],
                          out_keys_inv=[action_key])
         self.graph = graph
@@ -362,15 +368,17 @@ class GraphAugmentation(Transform):
                 raise ValueError(f"{type(self).__name__}: {self.belief_key!r} has shape {got}, "
                                  f"expected {shape} (the grid's [H, W])")
         device = observation_spec.device
-        n, k, f = self.num_nodes, self.k, len(NODE_FEATURE_NAMES)
+        n, k, f = self.num_nodes, self.k, len(self.graph.feature_names)
         g = self.grid
         sx, sy = g.size_m
         low = torch.tensor([g.origin_x_m, g.origin_y_m], dtype=torch.float32).expand(n, 2)
         high = torch.tensor([g.origin_x_m + sx, g.origin_y_m + sy],
                             dtype=torch.float32).expand(n, 2)
         max_utility = float(g.height_cells * g.width_cells)
-        feat_high = torch.tensor([1.0, 1.0, max_utility / self.utility_scale, 1.0],
-                                 dtype=torch.float32).expand(n, f)
+        high_per_feature = [1.0, 1.0, max_utility / self.utility_scale, 1.0]
+        if self.graph.path_feature:
+            high_per_feature.append(PATH_FEATURE_CAP)
+        feat_high = torch.tensor(high_per_feature, dtype=torch.float32).expand(n, f)
         specs = {
             K.NODE_XY: Bounded(low.clone(), high.clone(), shape=(n, 2), dtype=torch.float32,
                                device=device),
@@ -392,4 +400,5 @@ class GraphAugmentation(Transform):
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}(lattice_shape={self.lattice_shape}, k={self.k}, "
-                f"far_slots={self.graph.far_slots}, grid={self.grid.shape})")
+                f"far_slots={self.graph.far_slots}, path_feature={self.graph.path_feature}, "
+                f"grid={self.grid.shape})")

@@ -12,6 +12,9 @@
 - *utility*: the number of frontier cells within sensor range that a node sees along a straight
   line through cells that are not OCCUPIED (unknown cells do not block sight);
 - *visited*: nodes within ``visited_radius_m`` of the path driven so far;
+- *path* (``path_feature=True``): each node's shortest path from the current node along the
+  edges, a column of the node features, so that a policy sees what a target costs to reach
+  (behind a wall it costs more than its straight-line distance says);
 - *decision slots*: the ``k`` nodes one decision can choose from. The paper's are the current
   node's ``k`` nearest neighbours (``far_slots=0``). With ``far_slots > 0`` the first
   ``k - far_slots`` slots stay the nearest neighbours and the others hold *far targets*: nodes
@@ -55,8 +58,14 @@ from .graph_kernels import (
 )
 
 NODE_FEATURE_NAMES: tuple[str, ...] = ("x", "y", "utility", "visited")
-"""Columns of :attr:`GraphObservation.node_features`."""
+"""Columns of :attr:`GraphObservation.node_features` (``path`` follows with ``path_feature``)."""
 
+PATH_FEATURE_NAME = "path"
+"""The column ``path_feature=True`` appends: the graph path from the current node."""
+
+PATH_FEATURE_CAP = 4.0
+"""The largest value of the path column, in units of ``path_scale_m``; also the value of nodes
+that no path of edges reaches from the current node."""
 
 
 def lattice_positions(grid: GridGeometry, lattice_shape: tuple[int, int]) -> np.ndarray:
@@ -132,9 +141,11 @@ class GraphObservation:
             holds the current node.
         action_mask: bool ``[k]`` the valid decision slots, never empty (see
             :class:`~rasls.transforms.GraphAugmentation`).
-        node_features: float32 ``[N, 4]`` (:data:`NODE_FEATURE_NAMES`): ``(x, y)`` normalised
-            to ``[0, 1]`` over the map, ``utility / utility_scale``, visited flag; all zeros for
-            inactive nodes.
+        node_features: float32 ``[N, F]`` (:attr:`ViewpointGraph.feature_names`): ``(x, y)``
+            normalised to ``[0, 1]`` over the map, ``utility / utility_scale``, visited flag and,
+            with ``path_feature``, the graph path from the current node over ``path_scale_m``
+            (at most :data:`PATH_FEATURE_CAP`, which nodes no path of edges reaches get); all
+            zeros for inactive nodes.
     """
 
     node_xy: np.ndarray
@@ -186,6 +197,8 @@ class ViewpointGraph:
             neighbours; 0 (the paper's design): all ``k`` are nearest neighbours.
         far_separation_m: least distance between two far targets, metres.
         far_order: how far targets are ranked, one of :data:`FAR_ORDERS`.
+        path_feature: append the graph path from the current node to the node features.
+        path_scale_m: the path that makes that feature 1, metres.
         incremental: update the graph from the previous step's (default) rather than rebuilding
             it; both give the same observations.
         owner: the name error messages start with.
@@ -219,6 +232,8 @@ class ViewpointGraph:
         far_slots: int = 0,
         far_separation_m: float = 1.5,
         far_order: str = "mixed",
+        path_feature: bool = False,
+        path_scale_m: float = 10.0,
         incremental: bool = True,
         owner: str = "ViewpointGraph",
     ) -> None:
@@ -243,7 +258,8 @@ class ViewpointGraph:
         for name, value in (("sensor_range_m", sensor_range_m),
                             ("utility_scale", utility_scale),
                             ("visited_radius_m", visited_radius_m),
-                            ("far_separation_m", far_separation_m)):
+                            ("far_separation_m", far_separation_m),
+                            ("path_scale_m", path_scale_m)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{owner}: {name} must be finite and > 0, got {value}")
         if far_order not in FAR_ORDERS:
@@ -265,6 +281,9 @@ class ViewpointGraph:
         self.far_slots = int(far_slots)
         self.far_separation_m = float(far_separation_m)
         self.far_order = far_order
+        self.path_feature = bool(path_feature)
+        self.path_scale_m = float(path_scale_m)
+        self.feature_names = NODE_FEATURE_NAMES + ((PATH_FEATURE_NAME,) if path_feature else ())
 
         rows, cols = lattice_shape
         sx, sy = grid.size_m
@@ -505,12 +524,15 @@ class ViewpointGraph:
             current = int(np.flatnonzero(active)[np.argmin(d2[active])])
         else:
             current = int(np.argmin(d2))
-        action_nodes, action_mask = self._decision_slots(current, active, utility)
+        path_m = self._path_lengths(current) if self.far_slots or self.path_feature else None
+        action_nodes, action_mask = self._decision_slots(current, active, utility, path_m)
 
-        features = np.zeros((n, len(NODE_FEATURE_NAMES)), dtype=np.float32)
+        features = np.zeros((n, len(self.feature_names)), dtype=np.float32)
         features[:, :2] = self._xy_norm
         features[:, 2] = utility / self.utility_scale
         features[:, 3] = self._visited
+        if self.path_feature:
+            features[:, 4] = np.minimum(path_m / self.path_scale_m, PATH_FEATURE_CAP)
         features[~active] = 0.0
         self.last = GraphObservation(
             node_xy=self._node_xy.astype(np.float32), node_mask=active,
@@ -520,10 +542,19 @@ class ViewpointGraph:
             node_features=features)
         return self.last
 
-    def _decision_slots(self, current: int, active: np.ndarray, utility: np.ndarray
-                        ) -> tuple[np.ndarray, np.ndarray]:
+    def _path_lengths(self, current: int, links: np.ndarray | None = None) -> np.ndarray:
+        """Float64 ``[N]``: shortest paths (metres) from ``current`` along ``links`` (by
+        default the edges), ``inf`` where none leads."""
+        distance = np.empty(self.num_nodes, dtype=np.float64)
+        graph_distance_kernel(self._node_xy, self._neighbors,
+                              self._edge if links is None else links, current, distance)
+        return distance
+
+    def _decision_slots(self, current: int, active: np.ndarray, utility: np.ndarray,
+                        path_m: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """``(action_nodes [k], action_mask [k])`` of the current node (see the module
-        docstring and :class:`GraphObservation`).
+        docstring and :class:`GraphObservation`); ``path_m`` the paths along the edges from
+        ``current`` (needed with far slots).
 
         The nearest slots are valid where they are edges. When no slot at all is valid, the
         current node's real nearest neighbours are (the navigator plans around what lies
@@ -535,7 +566,7 @@ class ViewpointGraph:
         mask = np.zeros(k, dtype=bool)
         mask[:near] = self._edge[current, :near]
         if self.far_slots:
-            far = self._far_targets(current, active, utility)
+            far = self._far_targets(current, active, utility, path_m)
             nodes[near:near + far.size] = far
             mask[near:near + far.size] = True
         if not mask.any():
@@ -544,8 +575,8 @@ class ViewpointGraph:
                 mask[0] = True
         return nodes, mask
 
-    def _far_targets(self, current: int, active: np.ndarray, utility: np.ndarray
-                     ) -> np.ndarray:
+    def _far_targets(self, current: int, active: np.ndarray, utility: np.ndarray,
+                     path_m: np.ndarray) -> np.ndarray:
         """Int64 ``[<= far_slots]``: the far targets of the current node in ``far_order``
         (the most frontier cells per metre of graph path, the most frontier cells, or the two
         in turn; ties: nearer along the graph, then lower index), each at least
@@ -564,12 +595,11 @@ class ViewpointGraph:
         reach2 = float(((xy[ring] - xy[current]) ** 2).sum(axis=1).max()) if ring.size else 0.0
         away2 = ((xy - xy[current]) ** 2).sum(axis=1)
         useful_far = active & (utility > 0) & (away2 > reach2 * (1 + 1e-9))
-        distance = np.empty(self.num_nodes, dtype=np.float64)
-        for links in (self._edge, self._real):
-            graph_distance_kernel(xy, self._neighbors, links, current, distance)
+        distance = path_m
+        candidates = np.flatnonzero(useful_far & np.isfinite(distance))
+        if not candidates.size:
+            distance = self._path_lengths(current, self._real)
             candidates = np.flatnonzero(useful_far & np.isfinite(distance))
-            if candidates.size:
-                break
         seen = utility[candidates].astype(np.float64)
         by_utility = candidates[np.lexsort((candidates, distance[candidates], -seen))]
         # > 0: every candidate lies beyond the ring
@@ -635,9 +665,10 @@ class ViewpointGraph:
             sensor_range_m=self.sensor_range_m, min_utility=self.min_utility,
             utility_scale=self.utility_scale, visited_radius_m=self.visited_radius_m,
             far_slots=self.far_slots, far_separation_m=self.far_separation_m,
-            far_order=self.far_order, incremental=self.incremental, owner=self.owner)
+            far_order=self.far_order, path_feature=self.path_feature,
+            path_scale_m=self.path_scale_m, incremental=self.incremental, owner=self.owner)
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}(lattice_shape={self.lattice_shape}, k={self.k}, "
                 f"far_slots={self.far_slots}, far_order={self.far_order!r}, "
-                f"grid={self.grid.shape})")
+                f"path_feature={self.path_feature}, grid={self.grid.shape})")

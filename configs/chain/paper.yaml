@@ -5,3 +5,4 @@ lattice_rows: 30
 lattice_cols: 30
 neighbours: 20
 far_slots: 0
+path_feature: false

@@ -9,3 +9,4 @@ neighbours: 20
 far_slots: 8
 far_separation_m: 1.5
 far_order: mixed
+path_feature: false

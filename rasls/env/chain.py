@@ -6,8 +6,8 @@
     [-> FrontierCountReward] [-> FinishBonus] -> ActionMask -> RewardSum
 
 Each transform writes its own keys; ``CatTensors`` assembles the policy's ``node_features`` from
-the graph's four columns and, with semantics, the semantic column (``[N, 5]``; ``[N, 4]``
-without).
+the graph's four columns (five with the path feature) and, with semantics, the semantic column
+(``[N, 5]`` by default; ``[N, 4]`` without semantics).
 
 An ablation switches a part off or zeroes its weight in :class:`~rasls.config.ChainConfig`
 (defined with the world's configuration, importable from here too); no code changes.
@@ -51,7 +51,7 @@ SEMANTIC_FEATURES = 1
 
 
 SLOT_DESIGN_KEYS = ("lattice_rows", "lattice_cols", "neighbours", "far_slots", "far_separation_m",
-                    "far_order")
+                    "far_order", "path_feature", "path_scale_m")
 """The :class:`~rasls.config.ChainConfig` fields that fix what a policy observes of the graph
 and what its actions mean: a policy acts only on the design it was trained with."""
 
@@ -83,7 +83,8 @@ def named_slot_design(name: str) -> dict[str, Any]:
 
 def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
     """The :data:`SLOT_DESIGN_KEYS` of a chain mapping, defaults filled in, the far targets'
-    separation and order left out where there are none.
+    separation and order left out where there are none, and the path feature's keys where it is
+    off.
 
     Example:
         >>> slot_design({"far_slots": 0, "semantics": False})
@@ -93,6 +94,8 @@ def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
     design = {key: chain.get(key, defaults[key]) for key in SLOT_DESIGN_KEYS}
     if not design["far_slots"]:
         del design["far_separation_m"], design["far_order"]
+    if not design["path_feature"]:
+        del design["path_feature"], design["path_scale_m"]
     return design
 
 
@@ -109,11 +112,13 @@ def describe_slot_design(design: Mapping[str, Any]) -> str:
     """
     lattice = f"{design['lattice_rows']} x {design['lattice_cols']} lattice"
     k, far = design["neighbours"], design["far_slots"]
+    path = (f", graph paths per {design['path_scale_m']} m as a node feature"
+            if design.get("path_feature") else "")
     if not far:
-        return f"{lattice}, {k} slots: the {k} nearest neighbours"
+        return f"{lattice}, {k} slots: the {k} nearest neighbours{path}"
     order = FAR_ORDER_WORDS[design["far_order"]]
     return (f"{lattice}, {k} slots: {k - far} nearest neighbours and {far} far targets "
-            f"{design['far_separation_m']} m apart, {order}")
+            f"{design['far_separation_m']} m apart, {order}{path}")
 
 
 def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object]:
@@ -125,7 +130,8 @@ def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object
             "unknown_gap_cells": world.navigation.unknown_gap_cells,
             "sensor_range_m": world.lidar.max_range_m, "utility_scale": chain.utility_scale,
             "visited_radius_m": chain.visited_radius_m, "far_slots": chain.far_slots,
-            "far_separation_m": chain.far_separation_m, "far_order": chain.far_order}
+            "far_separation_m": chain.far_separation_m, "far_order": chain.far_order,
+            "path_feature": chain.path_feature, "path_scale_m": chain.path_scale_m}
 
 
 def viewpoint_graph(world: WorldConfig, chain: ChainConfig,
@@ -142,14 +148,17 @@ def viewpoint_graph(world: WorldConfig, chain: ChainConfig,
 
 def node_feature_count(chain: ChainConfig) -> int:
     """The width of the ``node_features`` the chain gives the policy: the graph's columns
-    (:data:`~rasls.transforms.viewpoint_graph.NODE_FEATURE_NAMES`) and, with semantics, the
-    semantic code's.
+    (:data:`~rasls.transforms.viewpoint_graph.NODE_FEATURE_NAMES`, and the path column with
+    ``path_feature``) and, with semantics, the semantic code's.
 
     Example:
         >>> node_feature_count(ChainConfig()), node_feature_count(ChainConfig(semantics=False))
         (5, 4)
+        >>> node_feature_count(ChainConfig(path_feature=True))
+        6
     """
-    return len(NODE_FEATURE_NAMES) + (SEMANTIC_FEATURES if chain.semantics else 0)
+    return (len(NODE_FEATURE_NAMES) + int(chain.path_feature)
+            + (SEMANTIC_FEATURES if chain.semantics else 0))
 
 
 def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:
