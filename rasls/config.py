@@ -761,7 +761,7 @@ class WorldConfig:
         return world_profile(name)
 
 
-FAR_ORDERS: tuple[str, ...] = ("mixed", "utility_per_metre", "utility")
+FAR_ORDERS: tuple[str, ...] = ("mixed", "utility_per_metre", "utility", "frontier_first")
 """Values of :attr:`ChainConfig.far_order`, how the viewpoint graph ranks far targets before
 the separation rule thins them:
 
@@ -769,7 +769,11 @@ the separation rule thins them:
   target across the office must see proportionally more to be offered before a near one);
 - ``utility``: frontier cells seen, wherever the node lies;
 - ``mixed`` (the default): the two in turn, so the slots hold both the cheapest views and the
-  richest ones and the policy weighs the drive against the view."""
+  richest ones and the policy weighs the drive against the view;
+- ``frontier_first``: first the nodes next to a frontier cluster, by the nearest-frontier
+  explorer's own cost (``explore_lite``'s: 3 per metre of graph path minus the cluster's size in
+  metres), then the two rankings of ``mixed`` in turn, so the first far slot holds where that
+  explorer would drive and the policy may take it or better it."""
 
 TRAVEL_READINGS: tuple[str, ...] = ("step", "episode")
 """Values of :attr:`ChainConfig.travel_reading`: the path the travel term prices at each

@@ -48,7 +48,8 @@ def test_a_tiny_measurement_writes_its_table(tmp_path):
 def test_designs_cross_far_slots_with_orders_and_unknown_orders_are_refused(capsys):
     args = SlotDesignArgs(far_slots=[0, 8])
     assert list(args.designs()) == ["far_slots=0", "far_slots=8,mixed",
-                                    "far_slots=8,utility_per_metre", "far_slots=8,utility"]
+                                    "far_slots=8,utility_per_metre", "far_slots=8,utility",
+                                    "far_slots=8,frontier_first"]
     assert args.designs()["far_slots=8,utility"].far_order == "utility"
     assert main(["far_orders=[nearest]", "episodes=1"]) == 2
     assert "far_orders" in capsys.readouterr().err

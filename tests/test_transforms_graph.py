@@ -597,3 +597,38 @@ def test_the_path_feature_passes_the_env_specs():
         assert (features[active, 4] < 1.0).all() and (features[~active] == 0).all()
     finally:
         env.close()
+
+
+def test_frontier_first_puts_the_nearest_frontier_explorers_goal_in_the_first_far_slot(
+        monkeypatch):
+    """Worked example on the open corner office from node 0 at (0.5, 0.5). The frontier is one
+    L-shaped cluster along x = 5.9 and y = 5.9 (235 cells, 11.75 m); the candidates within a
+    lattice spacing (1 m) of it are the nodes of column x = 5.5 and row y = 5.5. Of those, nodes 5
+    at (5.5, 0.5) and 30 at (0.5, 5.5) are nearest along the graph (5 m along the bottom row and
+    the left column): the same ``explore_lite`` cost, 3 x 5 - 11.75, so the lower index, 5,
+    takes the first far slot (``mixed`` offers 11 and the corner instead). The second slot is
+    the best per metre at least 1.5 m from it: 31 (11 lies 1 m from 5)."""
+    grid, belief = open_corner_office()
+    kwargs = dict(lattice_shape=(6, 6), k=4, sensor_range_m=1.0, unknown_gap_cells=0,
+                  far_slots=2, far_separation_m=1.5)
+    pose = np.array([0.5, 0.5, 0.0])
+    first = GraphAugmentation(grid, far_order="frontier_first", **kwargs).graph_observation(
+        belief, pose)
+    mixed = GraphAugmentation(grid, **kwargs).graph_observation(belief, pose)
+    assert first[K.ACTION_NODES].tolist() == [1, 6, 5, 31]
+    assert mixed[K.ACTION_NODES].tolist() == [1, 6, 11, 35]
+    assert first[K.ACTION_MASK].all()
+    # A cluster of fewer than 8 cells does not count (here one unknown cell at (4.525, 1.525),
+    # 4 frontier cells, and the edges known): the order is mixed's. Counted, it would put its
+    # neighbour 9 at (3.5, 1.5) first.
+    belief[belief == UNKNOWN] = FREE
+    belief[:, -1] = belief[-1, :] = OCCUPIED
+    belief[30, 90] = UNKNOWN
+
+    def slots(order: str) -> list[int]:
+        return GraphAugmentation(grid, far_order=order, **kwargs).graph_observation(
+            belief, pose)[K.ACTION_NODES].tolist()
+
+    assert slots("frontier_first") == slots("mixed") == [1, 6, 16, 4]
+    monkeypatch.setattr("rasls.transforms.viewpoint_graph.EXPLORE_LITE_MIN_FRONTIER_CELLS", 1)
+    assert slots("frontier_first") == [1, 6, 9, 11]

@@ -40,11 +40,17 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from rasls.config import FAR_ORDERS
 from rasls.mapping.cells import FREE, OCCUPIED, UNKNOWN
-from rasls.mapping.frontiers import frontier_mask
+from rasls.mapping.frontiers import (
+    EXPLORE_LITE_DISTANCE_WEIGHT,
+    EXPLORE_LITE_MIN_FRONTIER_CELLS,
+    EXPLORE_LITE_SIZE_WEIGHT,
+    frontier_mask,
+)
 from rasls.mapping.grid import GridGeometry
 from rasls.mapping.kernels import disc_kernel
 from rasls.navigation.costmap import fill_unknown_gaps, inflate
@@ -296,6 +302,7 @@ class ViewpointGraph:
         self._node_flat = rc[:, 0] * grid.width_cells + rc[:, 1]
         self._offsets = sorted_offsets(lattice_shape, (sx / cols, sy / rows))
         self._xy_norm = (self._node_xy - origin) / np.array([sx, sy])
+        self._spacing_m = max(sx / cols, sy / rows)
         self._node_rc = rc
         # The cells the segment walks start and end in (rows, columns of the floored positions).
         self._seg_rc = np.floor(self._node_g[:, ::-1]).astype(np.int64)
@@ -579,7 +586,8 @@ class ViewpointGraph:
                      path_m: np.ndarray) -> np.ndarray:
         """Int64 ``[<= far_slots]``: the far targets of the current node in ``far_order``
         (the most frontier cells per metre of graph path, the most frontier cells, or the two
-        in turn; ties: nearer along the graph, then lower index), each at least
+        in turn, after the nearest frontier's node with ``frontier_first``; ties: nearer along
+        the graph, then lower index), each at least
         ``far_separation_m`` from those before it. Candidates are active nodes with utility
         above 0 that a path of edges leads to from ``current`` and that lie beyond its farthest
         real nearest slot (which the nearest slots cover).
@@ -606,8 +614,44 @@ class ViewpointGraph:
         per_metre = seen / distance[candidates]
         by_per_metre = candidates[np.lexsort((candidates, distance[candidates], -per_metre))]
         queues = {"utility": [by_utility], "utility_per_metre": [by_per_metre],
-                  "mixed": [by_per_metre, by_utility]}[self.far_order]
+                  "mixed": [by_per_metre, by_utility]}.get(self.far_order)
+        if queues is None:  # frontier_first
+            queues = [self._nearest_frontier_node(candidates, distance), by_per_metre,
+                      by_utility]
         return self._spread(queues)
+
+    def _nearest_frontier_node(self, candidates: np.ndarray, path_m: np.ndarray) -> np.ndarray:
+        """Int64 ``[<= 1]``: of ``candidates``, the node where a nearest-frontier explorer
+        would drive, as near as the lattice gets: among the candidates within one lattice
+        spacing of a cell of a frontier cluster of at least
+        :data:`~rasls.mapping.frontiers.EXPLORE_LITE_MIN_FRONTIER_CELLS` cells, the one of least
+        ``explore_lite`` cost, ``EXPLORE_LITE_DISTANCE_WEIGHT`` times its graph path
+        (``path_m``, metres) minus ``EXPLORE_LITE_SIZE_WEIGHT`` times the size of the cluster of
+        its nearest frontier cell (cells times the cell side, metres); ties: the lower index.
+        Empty when no candidate lies next to such a cluster."""
+        _, labels, stats, _ = cv2.connectedComponentsWithStats(
+            self._frontier.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+        sizes = stats[:, cv2.CC_STAT_AREA].copy()
+        sizes[0] = 0  # label 0 is everything but the frontier
+        large = sizes >= EXPLORE_LITE_MIN_FRONTIER_CELLS
+        if not large[1:].any() or candidates.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        # Distance from every cell to the nearest cell of a large cluster, and that cell.
+        away = np.ascontiguousarray(~large[labels], dtype=np.uint8)
+        cells, nearest = cv2.distanceTransformWithLabels(away, cv2.DIST_L2, cv2.DIST_MASK_5,
+                                                         labelType=cv2.DIST_LABEL_PIXEL)
+        flat = self._node_flat[candidates]
+        near = cells.reshape(-1)[flat] * self.grid.resolution_m <= self._spacing_m
+        if not near.any():
+            return np.zeros(0, dtype=np.int64)
+        nodes, flat = candidates[near], flat[near]
+        # DIST_LABEL_PIXEL numbers the zero cells (those of large clusters) from 1 in raster
+        # order.
+        cluster_cells = np.flatnonzero(away.reshape(-1) == 0)
+        cluster = labels.reshape(-1)[cluster_cells[nearest.reshape(-1)[flat] - 1]]
+        cost = (EXPLORE_LITE_DISTANCE_WEIGHT * path_m[nodes]
+                - EXPLORE_LITE_SIZE_WEIGHT * sizes[cluster] * self.grid.resolution_m)
+        return nodes[np.lexsort((nodes, cost))][:1]
 
     def _spread(self, queues: list[np.ndarray]) -> np.ndarray:
         """Int64 ``[<= far_slots]``: nodes taken from the ranked ``queues`` in turn (the best

@@ -21,7 +21,13 @@ import numpy as np
 
 from rasls.baselines.goals import GoalBlacklist, GoalPlanner
 from rasls.config import NavigationConfig, RobotConfig, require, require_non_negative
-from rasls.mapping.frontiers import FrontierCluster, frontier_clusters
+from rasls.mapping.frontiers import (
+    EXPLORE_LITE_DISTANCE_WEIGHT,
+    EXPLORE_LITE_MIN_FRONTIER_CELLS,
+    EXPLORE_LITE_SIZE_WEIGHT,
+    FrontierCluster,
+    frontier_clusters,
+)
 from rasls.mapping.grid import GridGeometry
 from rasls.navigation.costmap import fill_unknown_gaps
 
@@ -30,11 +36,11 @@ from rasls.navigation.costmap import fill_unknown_gaps
 class FrontierConfig:
     """Weights and limits of the nearest-frontier planner (``explore_lite``'s defaults)."""
 
-    distance_weight: float = 3.0
+    distance_weight: float = EXPLORE_LITE_DISTANCE_WEIGHT
     """``explore_lite``'s ``potential_scale``: cost per metre of path."""
-    size_weight: float = 1.0
+    size_weight: float = EXPLORE_LITE_SIZE_WEIGHT
     """``explore_lite``'s ``gain_scale``: reward per metre of frontier."""
-    min_frontier_cells: int = 8
+    min_frontier_cells: int = EXPLORE_LITE_MIN_FRONTIER_CELLS
     blacklist_radius_m: float = 0.5
     min_progress_m2: float = 0.05
     """A goal that revealed less known area than this is treated as no progress."""

@@ -58,7 +58,9 @@ and what its actions mean: a policy acts only on the design it was trained with.
 
 FAR_ORDER_WORDS = {"mixed": "most frontier per metre and most frontier in turn",
                    "utility_per_metre": "most frontier per metre first",
-                   "utility": "most frontier first"}
+                   "utility": "most frontier first",
+                   "frontier_first": "the nearest frontier's node first (explore_lite's cost), "
+                                     "then most frontier per metre and most frontier in turn"}
 """:data:`~rasls.transforms.viewpoint_graph.FAR_ORDERS` in words."""
 
 

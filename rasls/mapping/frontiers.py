@@ -22,6 +22,15 @@ import numpy as np
 from rasls.mapping.cells import FREE, UNKNOWN
 from rasls.mapping.grid import GridGeometry
 
+EXPLORE_LITE_DISTANCE_WEIGHT = 3.0
+"""``explore_lite``'s ``potential_scale``: a frontier's cost per metre of path to it."""
+EXPLORE_LITE_SIZE_WEIGHT = 1.0
+"""``explore_lite``'s ``gain_scale``: a frontier's gain per metre of its size (cells times the
+cell side)."""
+EXPLORE_LITE_MIN_FRONTIER_CELLS = 8
+"""Frontier clusters of fewer cells are ignored by the nearest-frontier explorer (and by the
+viewpoint graph's ``frontier_first`` far targets, which stand for its choice)."""
+
 
 @cache
 def _neighbour_kernel(neighbourhood: int) -> np.ndarray:
