@@ -618,6 +618,13 @@ def test_frontier_first_puts_the_nearest_frontier_explorers_goal_in_the_first_fa
     assert first[K.ACTION_NODES].tolist() == [1, 6, 5, 31]
     assert mixed[K.ACTION_NODES].tolist() == [1, 6, 11, 35]
     assert first[K.ACTION_MASK].all()
+    # A second, small cluster (12 frontier cells, 0.6 m, round an unknown block at (3, 1)) next
+    # to node 2, 2 m along the bottom row: 3 x 2 - 0.6 = 5.4 against the L's 3 x 5 - 11.75 =
+    # 3.25, so node 5 stays first; each node is charged its own cluster's size.
+    belief[19:22, 59:62] = UNKNOWN
+    two = GraphAugmentation(grid, far_order="frontier_first", **kwargs).graph_observation(
+        belief, pose)
+    assert two[K.NODE_UTILITY][2] > 0 and two[K.ACTION_NODES].tolist() == [1, 6, 5, 31]
     # A cluster of fewer than 8 cells does not count (here one unknown cell at (4.525, 1.525),
     # 4 frontier cells, and the edges known): the order is mixed's. Counted, it would put its
     # neighbour 9 at (3.5, 1.5) first.
