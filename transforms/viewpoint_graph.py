@@ -613,11 +613,12 @@ class ViewpointGraph:
         # > 0: every candidate lies beyond the ring
         per_metre = seen / distance[candidates]
         by_per_metre = candidates[np.lexsort((candidates, distance[candidates], -per_metre))]
-        queues = {"utility": [by_utility], "utility_per_metre": [by_per_metre],
-                  "mixed": [by_per_metre, by_utility]}.get(self.far_order)
-        if queues is None:  # frontier_first
+        if self.far_order == "frontier_first":
             queues = [self._nearest_frontier_node(candidates, distance), by_per_metre,
                       by_utility]
+        else:
+            queues = {"utility": [by_utility], "utility_per_metre": [by_per_metre],
+                      "mixed": [by_per_metre, by_utility]}[self.far_order]
         return self._spread(queues)
 
     def _nearest_frontier_node(self, candidates: np.ndarray, path_m: np.ndarray) -> np.ndarray:
