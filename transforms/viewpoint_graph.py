@@ -74,6 +74,17 @@ PATH_FEATURE_CAP = 4.0
 that no path of edges reaches from the current node."""
 
 
+def node_feature_names(path_feature: bool = False) -> tuple[str, ...]:
+    """The columns of the graph's node features: :data:`NODE_FEATURE_NAMES`, then
+    :data:`PATH_FEATURE_NAME` with ``path_feature``.
+
+    Example:
+        >>> node_feature_names(path_feature=True)
+        ('x', 'y', 'utility', 'visited', 'path')
+    """
+    return NODE_FEATURE_NAMES + ((PATH_FEATURE_NAME,) if path_feature else ())
+
+
 def lattice_positions(grid: GridGeometry, lattice_shape: tuple[int, int]) -> np.ndarray:
     """Float64 ``[rows * cols, 2]``: ``(x, y)`` metres of the lattice candidates, row-major.
 
@@ -289,7 +300,7 @@ class ViewpointGraph:
         self.far_order = far_order
         self.path_feature = bool(path_feature)
         self.path_scale_m = float(path_scale_m)
-        self.feature_names = NODE_FEATURE_NAMES + ((PATH_FEATURE_NAME,) if path_feature else ())
+        self.feature_names = node_feature_names(self.path_feature)
 
         rows, cols = lattice_shape
         sx, sy = grid.size_m

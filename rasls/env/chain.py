@@ -41,7 +41,7 @@ from rasls.transforms import (
 from rasls.transforms import keys as K
 from rasls.transforms.penalties import EPISODE_TRAVEL_KEY, STEP_TRAVEL_KEY
 from rasls.transforms.reward_term import ClearReward
-from rasls.transforms.viewpoint_graph import NODE_FEATURE_NAMES, ViewpointGraph
+from rasls.transforms.viewpoint_graph import ViewpointGraph, node_feature_names
 
 TRAVEL_KEYS = {"episode": EPISODE_TRAVEL_KEY, "step": STEP_TRAVEL_KEY}
 """The entry the travel term reads for each ``ChainConfig.travel_reading``."""
@@ -150,7 +150,7 @@ def viewpoint_graph(world: WorldConfig, chain: ChainConfig,
 
 def node_feature_count(chain: ChainConfig) -> int:
     """The width of the ``node_features`` the chain gives the policy: the graph's columns
-    (:data:`~rasls.transforms.viewpoint_graph.NODE_FEATURE_NAMES`, and the path column with
+    (:func:`~rasls.transforms.viewpoint_graph.node_feature_names`: four, five with
     ``path_feature``) and, with semantics, the semantic code's.
 
     Example:
@@ -159,7 +159,7 @@ def node_feature_count(chain: ChainConfig) -> int:
         >>> node_feature_count(ChainConfig(path_feature=True))
         6
     """
-    return (len(NODE_FEATURE_NAMES) + int(chain.path_feature)
+    return (len(node_feature_names(chain.path_feature))
             + (SEMANTIC_FEATURES if chain.semantics else 0))
 
 
