@@ -27,6 +27,7 @@ class FakeBase:
         self.grid = GridGeometry(0.0, 0.0, 0.05, 80, 120)
         self._blocked = np.zeros(self.grid.shape, dtype=bool)
         self.detections = np.zeros(self.grid.shape, dtype=bool)  # the camera's footprints
+        self.detections_after_s = 0.0  # the footprints count from this time on
         self.pose = np.array([0.5, 2.0, 0.0])
         self.t = 0.0
         self.wall_after_s = wall_after_s
@@ -45,7 +46,9 @@ class FakeBase:
         return self.pose.copy()
 
     def blocked(self, use_detections: bool = True) -> np.ndarray:
-        blocked = self._blocked | self.detections if use_detections else self._blocked.copy()
+        blocked = self._blocked.copy()
+        if use_detections and self.t >= self.detections_after_s:
+            blocked |= self.detections
         if self.t >= self.wall_after_s:
             blocked[20:70, 58:62] = True  # x = 2.9..3.1 m, y = 1.0..3.5 m
         return blocked
@@ -90,6 +93,32 @@ def test_footprints_that_close_the_only_passage_are_cleared_for_that_navigation(
     base._blocked[:, 58:62] = True  # the same wall seen by the lidar stays closed
     assert Navigator(ROBOT, NAV).navigate(base, np.array([5.0, 2.0])).status == \
         NavigationStatus.UNREACHABLE
+
+
+def test_footprints_that_close_the_passage_during_the_drive_are_cleared_at_the_replan():
+    base = FakeBase()
+    base.detections[:, 58:62] = True  # seen across the whole corridor only after 3 s of driving
+    base.detections_after_s = 3.0
+    result = Navigator(ROBOT, NAV).navigate(base, np.array([5.0, 2.0]))
+    assert result.reached and result.replans == 1
+    assert np.linalg.norm(base.pose[:2] - [5.0, 2.0]) <= NAV.goal_tolerance_m
+    # The same closure mapped by the lidar fails the navigation where the robot stands.
+    result = Navigator(ROBOT, NAV).navigate(_LidarClosure(3.0), np.array([5.0, 2.0]))
+    assert result.status == NavigationStatus.UNREACHABLE and result.path_length_m > 0.5
+
+
+class _LidarClosure(FakeBase):
+    """The lidar maps a wall across the whole corridor at x = 3 m after ``closed_after_s``."""
+
+    def __init__(self, closed_after_s: float) -> None:
+        super().__init__()
+        self.closed_after_s = closed_after_s
+
+    def blocked(self, use_detections: bool = True) -> np.ndarray:
+        blocked = super().blocked(use_detections)
+        if self.t >= self.closed_after_s:
+            blocked[:, 58:62] = True
+        return blocked
 
 
 def test_timeout_fails_the_navigation():

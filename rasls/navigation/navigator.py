@@ -135,7 +135,8 @@ class Navigator:
     and replanned when newly mapped obstacles block it; a navigation fails on a collision, when no
     plan exists (unreachable goal, goal in an obstacle or outside the map), or after ``timeout_s``.
     When the goal is unreachable only because of detected furniture footprints (they close the
-    way, cover the goal or the robot), the first plan falls back to the lidar's obstacles alone.
+    way, cover the goal or the robot), the plan falls back to the lidar's obstacles alone for the
+    rest of that navigation, at the first plan or at a replan (footprints seen while driving).
     """
 
     def __init__(self, robot: RobotConfig, config: NavigationConfig) -> None:
@@ -152,6 +153,20 @@ class Navigator:
                          shortcut_keeps_clearance=cfg.shortcut_keeps_clearance,
                          shortcut_slack_cells=cfg.shortcut_slack_cells)
 
+    def _plan_with_recovery(self, base: MobileBase, goal_xy: np.ndarray,
+                            blocked: np.ndarray) -> tuple[PlanResult, bool]:
+        """Plan on ``blocked`` (the belief with the camera's footprints); when that fails in a
+        recoverable way, plan again on the lidar's obstacles alone. Returns the plan and whether
+        the footprints still count for the rest of the navigation."""
+        plan = self._plan(blocked, base, goal_xy)
+        if plan.ok or plan.reason not in _RECOVERABLE:
+            return plan, True
+        # Recovery, as a costmap clearing would: the camera's footprints may close a passage the
+        # lidar sees open, or cover the goal or the robot itself (a footprint estimated too
+        # large, or the robot between a table's legs); this navigation then plans on the lidar's
+        # obstacles alone.
+        return self._plan(base.blocked(use_detections=False), base, goal_xy), False
+
     def navigate(self, base: MobileBase, goal_xy: np.ndarray) -> NavigationResult:
         """Drive ``base`` to ``goal_xy`` (metres); see the class docstring for how it ends."""
         cfg = self.config
@@ -167,15 +182,7 @@ class Navigator:
                                     base.time_s - start_time, plan_xy, replans,
                                     np.array(estimates))
 
-        use_detections = True
-        plan = self._plan(base.blocked(), base, goal_xy)
-        if not plan.ok and plan.reason in _RECOVERABLE:
-            # Recovery, as a costmap clearing would: the camera's footprints may close a passage
-            # the lidar sees open, or cover the goal or the robot itself (a footprint estimated
-            # too large, or the robot between a table's legs); this navigation then plans on the
-            # lidar's obstacles alone.
-            use_detections = False
-            plan = self._plan(base.blocked(use_detections=False), base, goal_xy)
+        plan, use_detections = self._plan_with_recovery(base, goal_xy, base.blocked())
         if not plan.ok:
             return finish(NavigationStatus.from_plan_reason(plan.reason), np.zeros((0, 2)), 0)
         self.follower.set_path(plan.path_xy)
@@ -194,7 +201,10 @@ class Navigator:
                 blocked = base.blocked(use_detections)
                 if _path_blocked(self.follower.remaining_path(), blocked, base.grid,
                                  skip_m=self.robot.radius_m):
-                    plan = self._plan(blocked, base, goal_xy)
+                    if use_detections:
+                        plan, use_detections = self._plan_with_recovery(base, goal_xy, blocked)
+                    else:
+                        plan = self._plan(blocked, base, goal_xy)
                     replans += 1
                     if not plan.ok:
                         return finish(NavigationStatus.from_plan_reason(plan.reason),
