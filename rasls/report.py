@@ -7,9 +7,13 @@ the given folder):
 
 - ``fig7_explored_area.png``: the explored-area rate (coverage at episode end) per training
   episode, smoothed over ``window`` episodes, mean over seeds with a band of one standard
-  deviation, one line per experiment (the paper's Fig. 7);
-- ``report.md`` and ``report.json``: per experiment, the seeds, episodes, final training coverage
-  and success (last ``window`` episodes; mean and std over seeds) and the last greedy evaluation.
+  deviation, one line per experiment (the paper's Fig. 7); beside it the decisions per training
+  episode, smoothed the same way. Training episodes end when the office is explored, so the
+  explored area saturates at the success coverage once a policy finishes its offices, and how
+  many decisions it needs for that is where learning still shows;
+- ``report.md`` and ``report.json``: per experiment, the seeds, episodes, final training
+  coverage, success and decisions per episode (last ``window`` episodes; mean and std over
+  seeds) and the last greedy evaluation.
 """
 
 from __future__ import annotations
@@ -75,14 +79,27 @@ def smoothed(values: Sequence[float], window: int) -> np.ndarray:
     return (csum[idx] - csum[lo]) / (idx - lo)
 
 
-def experiment_curves(runs: list[dict[str, Any]], window: int) -> dict[str, np.ndarray]:
-    """Per experiment: ``[seeds, episodes]`` smoothed coverage over the episodes all its seeds
-    reached."""
+EPISODE_CURVES = {"coverage": "explored-area rate", "length": "decisions per episode"}
+"""The training-episode entries that :func:`plot_fig7` draws, with their axis labels."""
+
+
+def experiment_curves(runs: list[dict[str, Any]], window: int,
+                      key: str = "coverage") -> dict[str, np.ndarray]:
+    """Per experiment: ``[seeds, episodes]`` the training episodes' ``key`` (``coverage`` at
+    episode end or ``length`` in decisions) smoothed over ``window`` episodes, over the episodes
+    all its seeds reached.
+
+    Example:
+        >>> runs = [{"experiment": "a", "episodes": [{"length": 4}, {"length": 2}]},
+        ...         {"experiment": "a", "episodes": [{"length": 6}, {"length": 6}, {"length": 3}]}]
+        >>> experiment_curves(runs, window=2, key="length")["a"].tolist()
+        [[4.0, 3.0], [6.0, 6.0]]
+    """
     curves: dict[str, list[np.ndarray]] = {}
     for run in runs:
-        coverage = [e["coverage"] for e in run["episodes"]]
-        if coverage:
-            curves.setdefault(run["experiment"], []).append(smoothed(coverage, window))
+        values = [e[key] for e in run["episodes"]]
+        if values:
+            curves.setdefault(run["experiment"], []).append(smoothed(values, window))
     out = {}
     for name, per_seed in curves.items():
         length = min(len(c) for c in per_seed)
@@ -98,11 +115,13 @@ def summary_table(runs: list[dict[str, Any]], window: int) -> dict[str, dict[str
                      for r in group if r["episodes"]]
         final_succ = [np.mean([e["success"] for e in r["episodes"][-window:]])
                       for r in group if r["episodes"]]
+        final_length = [np.mean([e["length"] for e in r["episodes"][-window:]])
+                        for r in group if r["episodes"]]
         evals = [r["evaluations"][-1]["eval_coverage"] for r in group if r["evaluations"]]
         row: dict[str, Any] = {"seeds": sorted(r["seed"] for r in group),
                                "episodes": [len(r["episodes"]) for r in group]}
         for key, values in (("train_coverage", final_cov), ("train_success", final_succ),
-                            ("eval_coverage", evals)):
+                            ("train_decisions", final_length), ("eval_coverage", evals)):
             if values:
                 row[key] = {"mean": float(np.mean(values)), "std": float(np.std(values))}
         table[name] = row
@@ -110,31 +129,39 @@ def summary_table(runs: list[dict[str, Any]], window: int) -> dict[str, dict[str
 
 
 def table_markdown(table: dict[str, dict[str, Any]], window: int) -> str:
-    def cell(row: dict[str, Any], key: str) -> str:
+    def cell(row: dict[str, Any], key: str, digits: int = 3) -> str:
         v = row.get(key)
-        return f"{v['mean']:.3f} ± {v['std']:.3f}" if v else "–"
+        return f"{v['mean']:.{digits}f} ± {v['std']:.{digits}f}" if v else "–"
 
     lines = [f"| experiment | seeds | episodes | train coverage (last {window}) | "
-             f"train success (last {window}) | last greedy eval coverage |",
-             "|---|---|---|---:|---:|---:|"]
+             f"train success (last {window}) | train decisions (last {window}) | "
+             "last greedy eval coverage |",
+             "|---|---|---|---:|---:|---:|---:|"]
     for name, row in table.items():
         lines.append(f"| {name} | {row['seeds']} | {row['episodes']} | "
                      f"{cell(row, 'train_coverage')} | {cell(row, 'train_success')} | "
-                     f"{cell(row, 'eval_coverage')} |")
+                     f"{cell(row, 'train_decisions', 1)} | {cell(row, 'eval_coverage')} |")
     return "\n".join(lines) + "\n"
 
 
-def plot_fig7(curves: dict[str, np.ndarray], out_png: Path, window: int) -> Path:
-    fig = Figure(figsize=(6.5, 4))
-    ax = fig.subplots()
-    for name, values in sorted(curves.items()):
-        x = np.arange(1, values.shape[1] + 1)
-        mean, std = values.mean(axis=0), values.std(axis=0)
-        ax.plot(x, mean, label=f"{name} ({values.shape[0]} seeds)")
-        ax.fill_between(x, mean - std, mean + std, alpha=0.2)
-    ax.set(xlabel="training episode", ylabel=f"explored-area rate (mean of {window})",
-           ylim=(0, 1.02))
-    ax.legend(loc="lower right")
+def plot_fig7(curves: dict[str, dict[str, np.ndarray]], out_png: Path, window: int) -> Path:
+    """Draw :data:`EPISODE_CURVES` side by side from ``curves[key]`` (as
+    :func:`experiment_curves` returns them): per experiment the mean over seeds with a band of
+    one standard deviation."""
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, len(EPISODE_CURVES))
+    legend_at = {"coverage": "lower right", "length": "upper right"}
+    for ax, (key, label) in zip(axes, EPISODE_CURVES.items(), strict=True):
+        for name, values in sorted(curves[key].items()):
+            x = np.arange(1, values.shape[1] + 1)
+            mean, std = values.mean(axis=0), values.std(axis=0)
+            seeds = values.shape[0]
+            ax.plot(x, mean, label=f"{name} ({seeds} seed{'s' if seeds != 1 else ''})")
+            ax.fill_between(x, mean - std, mean + std, alpha=0.2)
+        ax.set(xlabel="training episode", ylabel=f"{label} (mean of {window})")
+        ax.set_ylim(bottom=0)
+        ax.legend(loc=legend_at[key])
+    axes[0].set_ylim(top=1.02)
     fig.tight_layout()
     fig.savefig(out_png, dpi=110)
     return out_png
@@ -147,7 +174,8 @@ def report(root: Path, out: Path, window: int) -> dict[str, Any]:
                          f"config.yaml) below it")
     out.mkdir(parents=True, exist_ok=True)
     table = summary_table(runs, window)
-    plot_fig7(experiment_curves(runs, window), out / "fig7_explored_area.png", window)
+    curves = {key: experiment_curves(runs, window, key) for key in EPISODE_CURVES}
+    plot_fig7(curves, out / "fig7_explored_area.png", window)
     (out / "report.md").write_text(table_markdown(table, window))
     (out / "report.json").write_text(json.dumps(table, indent=2) + "\n")
     return table

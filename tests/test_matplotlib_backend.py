@@ -34,7 +34,8 @@ SCRIPT = textwrap.dedent("""
     history = [{"frames": 1, "episode_coverage": 0.2, "loss_qvalue": 1.0, "alpha": 0.5},
                {"frames": 2, "episode_coverage": 0.4, "loss_qvalue": 0.5, "alpha": 0.4}]
     plot_learning_curve(history, [], out / "curve.png")
-    report.plot_fig7({"m": np.array([[0.1, 0.3], [0.2, 0.4]])}, out / "fig7.png", 1)
+    report.plot_fig7({"coverage": {"m": np.array([[0.1, 0.3], [0.2, 0.4]])},
+                      "length": {"m": np.array([[9.0, 7.0], [8.0, 6.0]])}}, out / "fig7.png", 1)
     belief = np.full((40, 40), UNKNOWN, np.uint8)
     belief[10:30, 10:30] = FREE
     render_episode(belief, np.zeros_like(belief), GridGeometry(0.0, 0.0, 0.05, 40, 40),
