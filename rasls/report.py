@@ -111,17 +111,18 @@ def summary_table(runs: list[dict[str, Any]], window: int) -> dict[str, dict[str
     table: dict[str, dict[str, Any]] = {}
     for name in sorted({r["experiment"] for r in runs}):
         group = [r for r in runs if r["experiment"] == name]
-        final_cov = [np.mean([e["coverage"] for e in r["episodes"][-window:]])
-                     for r in group if r["episodes"]]
-        final_succ = [np.mean([e["success"] for e in r["episodes"][-window:]])
-                      for r in group if r["episodes"]]
-        final_length = [np.mean([e["length"] for e in r["episodes"][-window:]])
-                        for r in group if r["episodes"]]
+        def last_episodes(key: str, group: list[dict[str, Any]] = group) -> list[float]:
+            """Per seed: the mean of ``key`` over its last ``window`` training episodes."""
+            return [float(np.mean([e[key] for e in r["episodes"][-window:]]))
+                    for r in group if r["episodes"]]
+
         evals = [r["evaluations"][-1]["eval_coverage"] for r in group if r["evaluations"]]
         row: dict[str, Any] = {"seeds": sorted(r["seed"] for r in group),
                                "episodes": [len(r["episodes"]) for r in group]}
-        for key, values in (("train_coverage", final_cov), ("train_success", final_succ),
-                            ("train_decisions", final_length), ("eval_coverage", evals)):
+        for key, values in (("train_coverage", last_episodes("coverage")),
+                            ("train_success", last_episodes("success")),
+                            ("train_decisions", last_episodes("length")),
+                            ("eval_coverage", evals)):
             if values:
                 row[key] = {"mean": float(np.mean(values)), "std": float(np.std(values))}
         table[name] = row

@@ -23,7 +23,8 @@ class FakeBase:
     """A point robot on a known 6 x 4 m grid; ``wall_after_s`` drops a wall across the direct path
     at that time, ``collide_after_s`` reports a collision then."""
 
-    def __init__(self, wall_after_s: float = math.inf, collide_after_s: float = math.inf) -> None:
+    def __init__(self, wall_after_s: float = math.inf, collide_after_s: float = math.inf,
+                 wall_rows: slice = slice(20, 70)) -> None:
         self.grid = GridGeometry(0.0, 0.0, 0.05, 80, 120)
         self._blocked = np.zeros(self.grid.shape, dtype=bool)
         self.detections = np.zeros(self.grid.shape, dtype=bool)  # the camera's footprints
@@ -31,6 +32,7 @@ class FakeBase:
         self.pose = np.array([0.5, 2.0, 0.0])
         self.t = 0.0
         self.wall_after_s = wall_after_s
+        self.wall_rows = wall_rows  # y = 1.0..3.5 m by default; slice(None) closes the corridor
         self.collide_after_s = collide_after_s
 
     @property
@@ -50,7 +52,7 @@ class FakeBase:
         if use_detections and self.t >= self.detections_after_s:
             blocked |= self.detections
         if self.t >= self.wall_after_s:
-            blocked[20:70, 58:62] = True  # x = 2.9..3.1 m, y = 1.0..3.5 m
+            blocked[self.wall_rows, 58:62] = True  # x = 2.9..3.1 m
         return blocked
 
     def tick(self, v: float, w: float) -> bool:
@@ -103,22 +105,9 @@ def test_footprints_that_close_the_passage_during_the_drive_are_cleared_at_the_r
     assert result.reached and result.replans == 1
     assert np.linalg.norm(base.pose[:2] - [5.0, 2.0]) <= NAV.goal_tolerance_m
     # The same closure mapped by the lidar fails the navigation where the robot stands.
-    result = Navigator(ROBOT, NAV).navigate(_LidarClosure(3.0), np.array([5.0, 2.0]))
+    closed = FakeBase(wall_after_s=3.0, wall_rows=slice(None))
+    result = Navigator(ROBOT, NAV).navigate(closed, np.array([5.0, 2.0]))
     assert result.status == NavigationStatus.UNREACHABLE and result.path_length_m > 0.5
-
-
-class _LidarClosure(FakeBase):
-    """The lidar maps a wall across the whole corridor at x = 3 m after ``closed_after_s``."""
-
-    def __init__(self, closed_after_s: float) -> None:
-        super().__init__()
-        self.closed_after_s = closed_after_s
-
-    def blocked(self, use_detections: bool = True) -> np.ndarray:
-        blocked = super().blocked(use_detections)
-        if self.t >= self.closed_after_s:
-            blocked[:, 58:62] = True
-        return blocked
 
 
 def test_timeout_fails_the_navigation():

@@ -153,14 +153,15 @@ class Navigator:
                          shortcut_keeps_clearance=cfg.shortcut_keeps_clearance,
                          shortcut_slack_cells=cfg.shortcut_slack_cells)
 
-    def _plan_with_recovery(self, base: MobileBase, goal_xy: np.ndarray,
-                            blocked: np.ndarray) -> tuple[PlanResult, bool]:
-        """Plan on ``blocked`` (the belief with the camera's footprints); when that fails in a
-        recoverable way, plan again on the lidar's obstacles alone. Returns the plan and whether
-        the footprints still count for the rest of the navigation."""
+    def _plan_with_recovery(self, base: MobileBase, goal_xy: np.ndarray, blocked: np.ndarray,
+                            use_detections: bool) -> tuple[PlanResult, bool]:
+        """Plan on ``blocked`` (the belief, with the camera's footprints while
+        ``use_detections``); when a plan with footprints fails in a recoverable way, plan again
+        on the lidar's obstacles alone. Returns the plan and whether the footprints still count
+        for the rest of the navigation."""
         plan = self._plan(blocked, base, goal_xy)
-        if plan.ok or plan.reason not in _RECOVERABLE:
-            return plan, True
+        if plan.ok or not use_detections or plan.reason not in _RECOVERABLE:
+            return plan, use_detections
         # Recovery, as a costmap clearing would: the camera's footprints may close a passage the
         # lidar sees open, or cover the goal or the robot itself (a footprint estimated too
         # large, or the robot between a table's legs); this navigation then plans on the lidar's
@@ -182,7 +183,7 @@ class Navigator:
                                     base.time_s - start_time, plan_xy, replans,
                                     np.array(estimates))
 
-        plan, use_detections = self._plan_with_recovery(base, goal_xy, base.blocked())
+        plan, use_detections = self._plan_with_recovery(base, goal_xy, base.blocked(), True)
         if not plan.ok:
             return finish(NavigationStatus.from_plan_reason(plan.reason), np.zeros((0, 2)), 0)
         self.follower.set_path(plan.path_xy)
@@ -201,10 +202,8 @@ class Navigator:
                 blocked = base.blocked(use_detections)
                 if _path_blocked(self.follower.remaining_path(), blocked, base.grid,
                                  skip_m=self.robot.radius_m):
-                    if use_detections:
-                        plan, use_detections = self._plan_with_recovery(base, goal_xy, blocked)
-                    else:
-                        plan = self._plan(blocked, base, goal_xy)
+                    plan, use_detections = self._plan_with_recovery(base, goal_xy, blocked,
+                                                                    use_detections)
                     replans += 1
                     if not plan.ok:
                         return finish(NavigationStatus.from_plan_reason(plan.reason),
