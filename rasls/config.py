@@ -813,6 +813,11 @@ class ChainConfig:
     path_scale_m: float = 10.0
     """The path, metres, that makes the path feature 1 (it is capped at
     :data:`~rasls.transforms.viewpoint_graph.PATH_FEATURE_CAP`)."""
+    mask_visited_slots: bool = False
+    """Make the decision slots of visited nodes invalid while a slot of an unvisited node is
+    valid (a visited node sees no frontier, so a decision that targets one reveals nothing where
+    it ends; see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`). The paper has no
+    such mask; without it a policy can spend its decisions between two visited nodes."""
     utility_scale: float = 100.0
     """Frontier cells that make a node's utility feature 1."""
     visited_radius_m: float = 0.5

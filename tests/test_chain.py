@@ -87,6 +87,30 @@ def test_the_slot_design_names_the_path_feature_only_when_it_is_on():
         "feature")
 
 
+def test_the_visited_mask_chain_never_offers_a_visited_node_while_another_is_valid():
+    env = rasls.make_env("val", chain={"mask_visited_slots": True}, **SHORT)
+    env.set_seed(0)
+    check_env_specs(env)
+    td = env.rollout(3)
+    visited = td["node_visited"].gather(-1, td["action_nodes"])  # [T, k]: slot holds a visited node
+    valid = td["action_mask"]
+    assert visited[1:].any()  # after the first drive the nearest slots hold visited nodes
+    for step_valid, step_visited in zip(valid, visited, strict=True):
+        assert step_valid.any()
+        if (step_valid & ~step_visited).any():  # a visited node is valid only when nothing else is
+            assert not (step_valid & step_visited).any()
+    env.close()
+
+
+def test_the_slot_design_names_the_visited_mask_only_when_it_is_on():
+    from rasls.env.chain import describe_slot_design, named_slot_design, slot_design
+
+    assert "mask_visited_slots" not in slot_design({"mask_visited_slots": False})
+    design = named_slot_design("reach_unvisited")
+    assert design == {**slot_design({}), "mask_visited_slots": True}
+    assert describe_slot_design(design).endswith("in turn, visited nodes' slots masked")
+
+
 def test_the_finish_bonus_pays_the_decision_that_completes_the_exploration():
     # A success criterion the first scan already meets: the first decision ends the episode.
     env = rasls.make_env("val", chain={"finish_bonus": 10.0},

@@ -596,11 +596,13 @@ def test_every_shipped_experiment_is_tested_and_listed_by_help():
 
 @pytest.mark.parametrize(("overrides", "far_slots", "path_feature"), [
     ([], 8, False), (["chain=paper"], 0, False), (["experiment=paper"], 0, False),
-    (["chain=paper", "env.chain.far_slots=4"], 4, False), (["chain=reach_path"], 8, True)])
+    (["chain=paper", "env.chain.far_slots=4"], 4, False), (["chain=reach_path"], 8, True),
+    (["chain=reach_unvisited"], 8, False)])
 def test_the_chain_group_picks_the_decision_slots(overrides, far_slots, path_feature):
     chain = settings_from(composed(overrides)).env.chain
     assert (chain.neighbours, chain.far_slots, chain.path_feature) == (20, far_slots,
                                                                        path_feature)
+    assert chain.mask_visited_slots == (overrides == ["chain=reach_unvisited"])
 
 
 def test_help_lists_the_decision_slot_designs(capsys):
@@ -608,5 +610,5 @@ def test_help_lists_the_decision_slot_designs(capsys):
 
     main(["--help"])
     assert "(the config group chain, applied before env.chain.* keys): paper, reach, " \
-        "reach_path." \
+        "reach_path, reach_unvisited." \
         in capsys.readouterr().out

@@ -232,6 +232,34 @@ def test_action_mask_fallbacks():
     assert not g[K.NODE_GRAPH_FEATURES].any() and not g[K.NODE_UTILITY].any()
 
 
+def test_mask_visited_slots_leaves_the_unvisited_slots_while_there_are_any():
+    grid = GridGeometry(0.0, 0.0, RES, 80, 80)  # 4 m x 4 m, all free
+    belief = np.full(grid.shape, FREE, np.uint8)
+    kwargs = {"lattice_shape": (10, 10), "visited_radius_m": 0.31}  # nodes 0.4 m apart
+    plain = GraphAugmentation(grid, k=4, **kwargs)
+    masked = GraphAugmentation(grid, k=4, mask_visited_slots=True, **kwargs)
+    # Driven along y = 0.2 m from the node at x = 0.2 m to the one at x = 1.0 m (node 2): nodes
+    # 0, 1 and 2 are visited. Node 2's slots hold its neighbours 1 (visited), 3 and 12 (0.4 m
+    # away), then 11 (the nearer diagonal, by lattice index).
+    for t in (plain, masked):
+        t.graph_observation(belief, np.array([0.2, 0.2, 0.0]))
+    g_plain, g = (t.graph_observation(belief, np.array([1.0, 0.2, 0.0])) for t in (plain, masked))
+    assert np.flatnonzero(g[K.NODE_VISITED].numpy()).tolist() == [0, 1, 2]
+    assert int(g[K.CURRENT_NODE]) == 2 and g[K.ACTION_NODES].tolist() == [1, 3, 12, 11]
+    assert g_plain[K.ACTION_MASK].tolist() == [True, True, True, True]
+    assert g[K.ACTION_MASK].tolist() == [False, True, True, True]
+    # Everything else is the plain graph's.
+    for key in (K.NODE_MASK, K.NEIGHBORS, K.NEIGHBOR_MASK, K.NODE_UTILITY, K.ACTION_NODES):
+        torch.testing.assert_close(g[key], g_plain[key])
+    # With one slot, holding visited node 1, the mask keeps it: never empty.
+    one = GraphAugmentation(grid, k=1, mask_visited_slots=True, **kwargs)
+    one.graph_observation(belief, np.array([0.2, 0.2, 0.0]))
+    g = one.graph_observation(belief, np.array([1.0, 0.2, 0.0]))
+    assert g[K.ACTION_NODES].tolist() == [1] and g[K.ACTION_MASK].tolist() == [True]
+    assert "mask_visited_slots=True" in repr(masked.graph)
+    assert masked.graph.copy().mask_visited_slots
+
+
 def test_bad_input_is_refused():
     grid = GridGeometry(0.0, 0.0, RES, 20, 20)
     for k in (0, 9, 2.5):

@@ -85,8 +85,9 @@ class GraphAugmentation(Transform):
       (``neighbor_mask[current]``) and the filled far slots. When none is valid it falls back to
       the current node's real k-nearest slots without the segment check (the navigator plans
       around what lies between), and when the current node has no other active node, to slot 0
-      alone, which holds the node itself (the robot drives to the current node); never empty,
-      as TorchRL's ``ActionMask`` needs;
+      alone, which holds the node itself (the robot drives to the current node); with
+      ``mask_visited_slots``, the slots of visited nodes are then invalid unless all valid ones
+      hold visited nodes; never empty, as TorchRL's ``ActionMask`` needs;
     - ``node_graph_features`` ``float32 [N, 4]`` (:data:`NODE_FEATURE_NAMES`): ``(x, y)``
       normalised to ``[0, 1]`` over the map from the grid origin, ``utility / utility_scale``,
       visited flag; with ``path_feature`` a fifth column (``[N, 5]``), the shortest path along
@@ -122,8 +123,9 @@ class GraphAugmentation(Transform):
         grid: the belief map's geometry.
         lattice_shape, k, robot_radius_m, inflation_margin_m, unknown_gap_cells, sensor_range_m,
             min_utility, utility_scale, visited_radius_m, far_slots, far_separation_m,
-            far_order, path_feature, path_scale_m, incremental: the graph's parameters
-            (see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`; metres, cells).
+            far_order, path_feature, path_scale_m, mask_visited_slots, incremental: the
+            graph's parameters (see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`;
+            metres, cells).
         in_keys: ``[belief, pose, path]`` (default :data:`GRAPH_IN_KEYS`).
         out_keys: ten keys in the order above (default :data:`GRAPH_OUT_KEYS`).
         action_key: the action the policy writes and the environment reads.
@@ -165,6 +167,7 @@ class GraphAugmentation(Transform):
         far_order: str = "mixed",
         path_feature: bool = False,
         path_scale_m: float = 10.0,
+        mask_visited_slots: bool = False,
         incremental: bool = True,
         in_keys: Sequence[NestedKey] | None = None,
         out_keys: Sequence[NestedKey] | None = None,
@@ -186,7 +189,8 @@ class GraphAugmentation(Transform):
             sensor_range_m=sensor_range_m, min_utility=min_utility, utility_scale=utility_scale,
             visited_radius_m=visited_radius_m, far_slots=far_slots,
             far_separation_m=far_separation_m, far_order=far_order, path_feature=path_feature,
-            path_scale_m=path_scale_m, incremental=incremental, owner=owner)
+            path_scale_m=path_scale_m, mask_visited_slots=mask_visited_slots,
+            incremental=incremental, owner=owner)
         super().__init__(in_keys=in_keys, out_keys=out_keys, in_keys_inv=[action_key],
                          out_keys_inv=[action_key])
         self.graph = graph

@@ -23,6 +23,10 @@
   frontier cells per metre of graph path and the most frontier cells in turn), each at least
   ``far_separation_m`` from the ones taken before it (so that they spread over the map's open
   frontiers instead of crowding one); the navigator's A* drives to whichever the policy picks.
+  With ``mask_visited_slots`` a slot whose node is visited is invalid while a slot with an
+  unvisited node is valid: a visited node sees no frontier (its utility is 0), so a decision
+  that targets one reveals nothing where it ends, and a policy could spend its budget between
+  two of them.
 
 The geometry runs in the numba kernels of :mod:`rasls.transforms.graph_kernels`, so that a full
 rebuild takes a few milliseconds on an office map. After a step the graph is by default updated
@@ -157,7 +161,8 @@ class GraphObservation:
             nearest neighbours, then (``far_slots > 0``) the far targets; an empty far slot
             holds the current node.
         action_mask: bool ``[k]`` the valid decision slots, never empty (see
-            :class:`~rasls.transforms.GraphAugmentation`).
+            :class:`~rasls.transforms.GraphAugmentation`); with ``mask_visited_slots``, no
+            visited node's slot while an unvisited node's is valid.
         node_features: float32 ``[N, F]`` (:attr:`ViewpointGraph.feature_names`): ``(x, y)``
             normalised to ``[0, 1]`` over the map, ``utility / utility_scale``, visited flag and,
             with ``path_feature``, the graph path from the current node over ``path_scale_m``
@@ -216,6 +221,8 @@ class ViewpointGraph:
         far_order: how far targets are ranked, one of :data:`FAR_ORDERS`.
         path_feature: append the graph path from the current node to the node features.
         path_scale_m: the path that makes that feature 1, metres.
+        mask_visited_slots: make the slots of visited nodes invalid while a slot of an
+            unvisited node is valid.
         incremental: update the graph from the previous step's (default) rather than rebuilding
             it; both give the same observations.
         owner: the name error messages start with.
@@ -251,6 +258,7 @@ class ViewpointGraph:
         far_order: str = "mixed",
         path_feature: bool = False,
         path_scale_m: float = 10.0,
+        mask_visited_slots: bool = False,
         incremental: bool = True,
         owner: str = "ViewpointGraph",
     ) -> None:
@@ -300,6 +308,7 @@ class ViewpointGraph:
         self.far_order = far_order
         self.path_feature = bool(path_feature)
         self.path_scale_m = float(path_scale_m)
+        self.mask_visited_slots = bool(mask_visited_slots)
         self.feature_names = node_feature_names(self.path_feature)
 
         rows, cols = lattice_shape
@@ -576,7 +585,9 @@ class ViewpointGraph:
 
         The nearest slots are valid where they are edges. When no slot at all is valid, the
         current node's real nearest neighbours are (the navigator plans around what lies
-        between), and when it has none, slot 0 alone, which then holds the node itself.
+        between), and when it has none, slot 0 alone, which then holds the node itself. With
+        ``mask_visited_slots``, the valid slots that hold visited nodes are then made invalid
+        unless every valid slot holds one.
         """
         k, near = self.k, self.k - self.far_slots
         nodes = np.full(k, current, dtype=np.int64)
@@ -591,6 +602,10 @@ class ViewpointGraph:
             mask[:near] = self._real[current, :near]
             if not mask.any():
                 mask[0] = True
+        if self.mask_visited_slots:
+            unvisited = mask & ~self._visited[nodes]
+            if unvisited.any():
+                mask = unvisited
         return nodes, mask
 
     def _far_targets(self, current: int, active: np.ndarray, utility: np.ndarray,
@@ -722,9 +737,11 @@ class ViewpointGraph:
             utility_scale=self.utility_scale, visited_radius_m=self.visited_radius_m,
             far_slots=self.far_slots, far_separation_m=self.far_separation_m,
             far_order=self.far_order, path_feature=self.path_feature,
-            path_scale_m=self.path_scale_m, incremental=self.incremental, owner=self.owner)
+            path_scale_m=self.path_scale_m, mask_visited_slots=self.mask_visited_slots,
+            incremental=self.incremental, owner=self.owner)
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}(lattice_shape={self.lattice_shape}, k={self.k}, "
                 f"far_slots={self.far_slots}, far_order={self.far_order!r}, "
-                f"path_feature={self.path_feature}, grid={self.grid.shape})")
+                f"path_feature={self.path_feature}, "
+                f"mask_visited_slots={self.mask_visited_slots}, grid={self.grid.shape})")

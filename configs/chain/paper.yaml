@@ -6,3 +6,4 @@ lattice_cols: 30
 neighbours: 20
 far_slots: 0
 path_feature: false
+mask_visited_slots: false

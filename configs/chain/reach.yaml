@@ -10,3 +10,4 @@ far_slots: 8
 far_separation_m: 1.5
 far_order: mixed
 path_feature: false
+mask_visited_slots: false

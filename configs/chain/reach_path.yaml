@@ -10,3 +10,4 @@ far_separation_m: 1.5
 far_order: mixed
 path_feature: true
 path_scale_m: 10.0
+mask_visited_slots: false

@@ -51,7 +51,7 @@ SEMANTIC_FEATURES = 1
 
 
 SLOT_DESIGN_KEYS = ("lattice_rows", "lattice_cols", "neighbours", "far_slots", "far_separation_m",
-                    "far_order", "path_feature", "path_scale_m")
+                    "far_order", "path_feature", "path_scale_m", "mask_visited_slots")
 """The :class:`~rasls.config.ChainConfig` fields that fix what a policy observes of the graph
 and what its actions mean: a policy acts only on the design it was trained with."""
 
@@ -85,8 +85,8 @@ def named_slot_design(name: str) -> dict[str, Any]:
 
 def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
     """The :data:`SLOT_DESIGN_KEYS` of a chain mapping, defaults filled in, the far targets'
-    separation and order left out where there are none, and the path feature's keys where it is
-    off.
+    separation and order left out where there are none, the path feature's keys where it is
+    off, and ``mask_visited_slots`` where it is off.
 
     Example:
         >>> slot_design({"far_slots": 0, "semantics": False})
@@ -98,6 +98,8 @@ def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
         del design["far_separation_m"], design["far_order"]
     if not design["path_feature"]:
         del design["path_feature"], design["path_scale_m"]
+    if not design["mask_visited_slots"]:
+        del design["mask_visited_slots"]
     return design
 
 
@@ -116,6 +118,8 @@ def describe_slot_design(design: Mapping[str, Any]) -> str:
     k, far = design["neighbours"], design["far_slots"]
     path = (f", graph paths per {design['path_scale_m']} m as a node feature"
             if design.get("path_feature") else "")
+    if design.get("mask_visited_slots"):
+        path += ", visited nodes' slots masked"
     if not far:
         return f"{lattice}, {k} slots: the {k} nearest neighbours{path}"
     order = FAR_ORDER_WORDS[design["far_order"]]
@@ -133,7 +137,8 @@ def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object
             "sensor_range_m": world.lidar.max_range_m, "utility_scale": chain.utility_scale,
             "visited_radius_m": chain.visited_radius_m, "far_slots": chain.far_slots,
             "far_separation_m": chain.far_separation_m, "far_order": chain.far_order,
-            "path_feature": chain.path_feature, "path_scale_m": chain.path_scale_m}
+            "path_feature": chain.path_feature, "path_scale_m": chain.path_scale_m,
+            "mask_visited_slots": chain.mask_visited_slots}
 
 
 def viewpoint_graph(world: WorldConfig, chain: ChainConfig,
