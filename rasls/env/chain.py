@@ -116,15 +116,15 @@ def describe_slot_design(design: Mapping[str, Any]) -> str:
     """
     lattice = f"{design['lattice_rows']} x {design['lattice_cols']} lattice"
     k, far = design["neighbours"], design["far_slots"]
-    path = (f", graph paths per {design['path_scale_m']} m as a node feature"
-            if design.get("path_feature") else "")
+    extras = (f", graph paths per {design['path_scale_m']} m as a node feature"
+              if design.get("path_feature") else "")
     if design.get("mask_visited_slots"):
-        path += ", visited nodes' slots masked"
+        extras += ", visited nodes' slots masked"
     if not far:
-        return f"{lattice}, {k} slots: the {k} nearest neighbours{path}"
+        return f"{lattice}, {k} slots: the {k} nearest neighbours{extras}"
     order = FAR_ORDER_WORDS[design["far_order"]]
     return (f"{lattice}, {k} slots: {k - far} nearest neighbours and {far} far targets "
-            f"{design['far_separation_m']} m apart, {order}{path}")
+            f"{design['far_separation_m']} m apart, {order}{extras}")
 
 
 def graph_parameters(world: WorldConfig, chain: ChainConfig) -> dict[str, object]:
