@@ -107,21 +107,29 @@ def experiment_curves(runs: list[dict[str, Any]], window: int,
     return out
 
 
+def last_episode_means(group: list[dict[str, Any]], key: str, window: int) -> list[float]:
+    """Per run of ``group`` with episodes: the mean of ``key`` over its last ``window``
+    training episodes.
+
+    Example:
+        >>> last_episode_means([{"episodes": [{"length": 9}, {"length": 5}, {"length": 3}]},
+        ...                     {"episodes": []}], "length", window=2)
+        [4.0]
+    """
+    return [float(np.mean([e[key] for e in r["episodes"][-window:]]))
+            for r in group if r["episodes"]]
+
+
 def summary_table(runs: list[dict[str, Any]], window: int) -> dict[str, dict[str, Any]]:
     table: dict[str, dict[str, Any]] = {}
     for name in sorted({r["experiment"] for r in runs}):
         group = [r for r in runs if r["experiment"] == name]
-        def last_episodes(key: str, group: list[dict[str, Any]] = group) -> list[float]:
-            """Per seed: the mean of ``key`` over its last ``window`` training episodes."""
-            return [float(np.mean([e[key] for e in r["episodes"][-window:]]))
-                    for r in group if r["episodes"]]
-
         evals = [r["evaluations"][-1]["eval_coverage"] for r in group if r["evaluations"]]
         row: dict[str, Any] = {"seeds": sorted(r["seed"] for r in group),
                                "episodes": [len(r["episodes"]) for r in group]}
-        for key, values in (("train_coverage", last_episodes("coverage")),
-                            ("train_success", last_episodes("success")),
-                            ("train_decisions", last_episodes("length")),
+        for key, values in (("train_coverage", last_episode_means(group, "coverage", window)),
+                            ("train_success", last_episode_means(group, "success", window)),
+                            ("train_decisions", last_episode_means(group, "length", window)),
                             ("eval_coverage", evals)):
             if values:
                 row[key] = {"mean": float(np.mean(values)), "std": float(np.std(values))}
