@@ -106,6 +106,8 @@ class RobotConfig:
                          "max_angular_speed_radps", "control_period_s")
 
 
+SCAN_UPDATES = ("per_cell", "per_beam")
+"""Values of :attr:`MappingConfig.scan_update`."""
 LIDAR_DROPOUT_READINGS = ("invalid", "no_return")
 """Values of :attr:`LidarConfig.dropout_reading`."""
 
@@ -314,6 +316,14 @@ class MappingConfig:
     the pose graph the lowest office's accuracy, which the trajectory error sets, did not rise
     (episode seeds 0, 1, 2: 0.949, 0.928, 0.954 at 0; 0.938, 0.937, 0.934 at 0.02), so the
     default stays 0 (see the README's SLAM section)."""
+    scan_update: str = "per_cell"
+    """How one scan changes a cell's log-odds (:mod:`rasls.mapping.occupancy`): ``per_cell``
+    once, by ``log_odds_hit`` if any beam ended in it, else by ``log_odds_miss`` if any crossed it;
+    ``per_beam`` by every beam that ended in it or crossed it. Under range noise ``per_cell``
+    draws walls a cell thick on their free side (one short return of the many beams that reach a
+    wall suffices); ``per_beam`` lets the beams that crossed a cell outvote the few short ones
+    (measured figures in the README's SLAM section). The shipped policies were trained on
+    ``per_cell`` maps, so it stays the default."""
     semantic_min_observations: int = 2
     """Detections of a class that must cover a cell before the semantic layer marks it there
     (filters one-off footprints from grazing views and false detections)."""
@@ -324,6 +334,8 @@ class MappingConfig:
     def __post_init__(self) -> None:
         require_positive(self, "resolution_m", "log_odds_hit", "log_odds_max")
         require_non_negative(self, "hit_offset_m")
+        require(self.scan_update in SCAN_UPDATES, "MappingConfig", "scan_update",
+                f"must be one of {list(SCAN_UPDATES)}", self.scan_update)
         require(self.log_odds_miss < 0, "MappingConfig", "log_odds_miss", "must be negative",
                 self.log_odds_miss)
         require(self.log_odds_min < 0, "MappingConfig", "log_odds_min", "must be negative",

@@ -81,6 +81,61 @@ def test_hit_offset_puts_a_short_return_into_the_wall_cell_behind_it() -> None:
         MappingConfig(hit_offset_m=-0.01)
 
 
+def test_per_beam_update_lets_the_beams_that_crossed_a_cell_outvote_a_short_return() -> None:
+    """A wall face on x = 1.0 m (column 10) seen from x = 0.25 m by four beams along +x; range
+    noise makes one of them read 0.74 m (end point x = 0.99, the free column 9) and the others
+    0.76-0.78 m (column 10). Per cell, the short return makes column 9 a hit (+0.85, OCCUPIED).
+    Per beam, column 9 gets one hit and three misses (0.85 - 3 x 0.4 = -0.35, FREE), column 10
+    three hits (2.55) and columns 2-8 four misses each (-1.6)."""
+    grid = GridGeometry(0.0, 0.0, 0.1, 10, 20)
+    pose, angles = np.array([0.25, 0.55, 0.0]), np.zeros(4)
+    ranges = np.array([0.76, 0.77, 0.74, 0.78])
+    per_cell = OccupancyGrid(grid, MappingConfig(resolution_m=0.1))
+    per_cell.insert_scan(pose, ranges, angles, 3.5)
+    assert per_cell.belief()[5, 9] == OCCUPIED
+    assert per_cell.log_odds[5, 9] == pytest.approx(CFG.log_odds_hit)
+    per_beam = OccupancyGrid(grid, MappingConfig(resolution_m=0.1, scan_update="per_beam"))
+    per_beam.insert_scan(pose, ranges, angles, 3.5)
+    np.testing.assert_allclose(per_beam.log_odds[5, 2:11],
+                               [-1.6] * 7 + [0.85 - 1.2, 2.55], rtol=1e-6)
+    assert per_beam.belief()[5, 2:11].tolist() == [FREE] * 8 + [OCCUPIED]
+    assert np.count_nonzero(per_beam.known_mask()) == 9
+    with pytest.raises(ValueError, match="scan_update"):
+        MappingConfig(scan_update="per_scan")
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.floats(0.3, 1.7), y=st.floats(0.3, 0.7), yaw=st.floats(-math.pi, math.pi),
+       ranges=st.lists(st.floats(0.05, 2.5), min_size=1, max_size=12),
+       spread=st.floats(0.0, 0.6))
+def test_scan_updates_match_hit_and_miss_counts_of_the_beams(
+        x: float, y: float, yaw: float, ranges: list[float], spread: float) -> None:
+    """Counting each beam's cells by hand (``segment_cells``; the end cell a hit when the beam
+    returned, max range 1.9 m): per beam a cell changes by ``hits * hit + misses * miss``, per
+    cell by ``hit`` if any beam ended in it, else ``miss``; both clamped."""
+    grid = GridGeometry(-2.0, -2.0, 0.1, 50, 60)
+    max_range = 1.9
+    angles = np.arange(len(ranges)) * spread
+    pose = np.array([x, y, yaw])
+    hits = np.zeros(grid.shape, dtype=np.int64)
+    misses = np.zeros(grid.shape, dtype=np.int64)
+    for r, a in zip(ranges, angles, strict=True):
+        end = pose[:2] + min(r, max_range) * np.array([math.cos(yaw + a), math.sin(yaw + a)])
+        cells = segment_cells(grid, pose[:2], end)
+        for row, col in cells[:-1]:
+            misses[row, col] += 1
+        (hits if r < max_range else misses)[cells[-1][0], cells[-1][1]] += 1
+    expected = {"per_beam": hits * CFG.log_odds_hit + misses * CFG.log_odds_miss,
+                "per_cell": np.where(hits > 0, CFG.log_odds_hit,
+                                     np.where(misses > 0, CFG.log_odds_miss, 0.0))}
+    for mode, change in expected.items():
+        ogm = OccupancyGrid(grid, MappingConfig(resolution_m=0.1, scan_update=mode))
+        ogm.insert_scan(pose, np.array(ranges), angles, max_range)
+        np.testing.assert_allclose(ogm.log_odds, np.clip(change, CFG.log_odds_min,
+                                                         CFG.log_odds_max), atol=1e-6)
+        np.testing.assert_array_equal(ogm.belief(), expected_belief(ogm.log_odds, CFG))
+
+
 def test_beam_rotated_by_the_pose_yaw_marks_a_column() -> None:
     grid, cfg = grid_01()
     ogm = OccupancyGrid(grid, cfg)

@@ -3,9 +3,15 @@
 A scan is integrated by casting every beam through the grid with an exact cell traversal
 (Amanatides & Woo): each cell whose interior the segment from the sensor to the beam's end
 point passes through is a *miss*, except the cell holding the end point of a beam that returned,
-which is a *hit*. Within one scan a cell changes at most once: by ``log_odds_hit`` if any beam
-ended in it, otherwise by ``log_odds_miss`` if any beam crossed it. Log-odds are clamped to
-``[log_odds_min, log_odds_max]``.
+which is a *hit*. How one scan changes a cell is ``MappingConfig.scan_update``:
+
+* ``per_cell`` (the default): at most once, by ``log_odds_hit`` if any beam ended in it, otherwise
+  by ``log_odds_miss`` if any beam crossed it. One short return (range noise) makes the free cell
+  before a wall a hit, however many beams of the scan crossed it.
+* ``per_beam``: by every beam, ``hits * log_odds_hit + misses * log_odds_miss``, so the beams of a
+  scan that crossed a cell outvote the few that ended in it.
+
+Log-odds are clamped to ``[log_odds_min, log_odds_max]``.
 
 Beam conventions (ranges in metres, along the beam from the sensor):
 
@@ -33,8 +39,6 @@ from rasls.mapping.grid import GridGeometry
 
 _EMPTY_WINDOW: tuple[slice, slice] = (slice(0, 0), slice(0, 0))
 
-_MARK_MISS = 1
-_MARK_HIT = 2
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -126,6 +130,7 @@ def _insert_scan_kernel(
     no_return_range: float,
     min_range: float,
     hit_offset: float,
+    per_beam: bool,
     lo_hit: float,
     lo_miss: float,
     lo_min: float,
@@ -139,7 +144,8 @@ def _insert_scan_kernel(
 ) -> tuple[int, int, int, int]:
     wh = r_hi - r_lo
     ww = c_hi - c_lo
-    marks = np.zeros((wh, ww), np.uint8)
+    hits = np.zeros((wh, ww), np.int16)
+    misses = np.zeros((wh, ww), np.int16)
     gx0 = (sensor_x - origin_x) / res
     gy0 = (sensor_y - origin_y) / res
     c0 = math.floor(gx0)
@@ -170,27 +176,32 @@ def _insert_scan_kernel(
         rr = r0 - r_lo
         cc = c0 - c_lo
         while nx > 0 or ny > 0:
-            if 0 <= rr < wh and 0 <= cc < ww and marks[rr, cc] == 0:
-                marks[rr, cc] = _MARK_MISS
+            if 0 <= rr < wh and 0 <= cc < ww:
+                misses[rr, cc] += 1
             cc, rr, t_max_x, t_max_y, nx, ny = walk_step(cc, rr, t_max_x, t_max_y, nx, ny,
                                                          step_c, step_r, t_delta_x, t_delta_y)
         if 0 <= rr < wh and 0 <= cc < ww:
             if hit:
-                marks[rr, cc] = _MARK_HIT
-            elif marks[rr, cc] == 0:
-                marks[rr, cc] = _MARK_MISS
+                hits[rr, cc] += 1
+            else:
+                misses[rr, cc] += 1
     rmin = wh
     rmax = -1
     cmin = ww
     cmax = -1
     for rr in range(wh):
         for cc in range(ww):
-            m = marks[rr, cc]
-            if m == 0:
+            n_hit = hits[rr, cc]
+            n_miss = misses[rr, cc]
+            if n_hit == 0 and n_miss == 0:
                 continue
             r = rr + r_lo
             c = cc + c_lo
-            v = log_odds[r, c] + (lo_hit if m == _MARK_HIT else lo_miss)
+            if per_beam:
+                change = n_hit * lo_hit + n_miss * lo_miss
+            else:
+                change = lo_hit if n_hit > 0 else lo_miss
+            v = log_odds[r, c] + change
             v = min(max(v, lo_min), lo_max)
             log_odds[r, c] = v
             if v < free_threshold:
@@ -349,8 +360,8 @@ class OccupancyGrid:
             self._log_odds, self._belief, g.origin_x_m, g.origin_y_m, res,
             float(pose[0]), float(pose[1]), float(pose[2]), ranges, angles,
             float(max_range_m), free_range, float(min_range_m), cfg.hit_offset_m,
-            cfg.log_odds_hit, cfg.log_odds_miss, cfg.log_odds_min, cfg.log_odds_max,
-            cfg.free_threshold, cfg.occupied_threshold, r_lo, r_hi, c_lo, c_hi,
+            cfg.scan_update == "per_beam", cfg.log_odds_hit, cfg.log_odds_miss, cfg.log_odds_min,
+            cfg.log_odds_max, cfg.free_threshold, cfg.occupied_threshold, r_lo, r_hi, c_lo, c_hi,
         )  # fmt: skip
         self._changed = (slice(r0, r1), slice(c0, c1))
 
