@@ -40,7 +40,6 @@ from rasls.mapping.grid import GridGeometry
 _EMPTY_WINDOW: tuple[slice, slice] = (slice(0, 0), slice(0, 0))
 
 
-
 @numba.njit(cache=True, nogil=True, inline="always")
 def walk_start(gx0: float, gy0: float, gx1: float, gy1: float, c: int, r: int, c_end: int,
                 r_end: int) -> tuple[int, int, float, float, float, float]:
@@ -144,8 +143,8 @@ def _insert_scan_kernel(
 ) -> tuple[int, int, int, int]:
     wh = r_hi - r_lo
     ww = c_hi - c_lo
-    hits = np.zeros((wh, ww), np.int16)
-    misses = np.zeros((wh, ww), np.int16)
+    hits = np.zeros((wh, ww), np.int32)
+    misses = np.zeros((wh, ww), np.int32)
     gx0 = (sensor_x - origin_x) / res
     gy0 = (sensor_y - origin_y) / res
     c0 = math.floor(gx0)
