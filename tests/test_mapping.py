@@ -86,15 +86,18 @@ def test_per_beam_update_lets_the_beams_that_crossed_a_cell_outvote_a_short_retu
     noise makes one of them read 0.74 m (end point x = 0.99, the free column 9) and the others
     0.76-0.78 m (column 10). Per cell, the short return makes column 9 a hit (+0.85, OCCUPIED).
     Per beam, column 9 gets one hit and three misses (0.85 - 3 x 0.4 = -0.35, FREE), column 10
-    three hits (2.55) and columns 2-8 four misses each (-1.6)."""
+    three hits (2.55) and columns 2-8 four misses each (-1.6). The increments and thresholds are
+    set here, so the hand sums do not depend on the defaults."""
     grid = GridGeometry(0.0, 0.0, 0.1, 10, 20)
     pose, angles = np.array([0.25, 0.55, 0.0]), np.zeros(4)
     ranges = np.array([0.76, 0.77, 0.74, 0.78])
-    per_cell = OccupancyGrid(grid, MappingConfig(resolution_m=0.1))
+    worked = dict(resolution_m=0.1, log_odds_hit=0.85, log_odds_miss=-0.4, log_odds_min=-2.0,
+                  log_odds_max=3.5, free_threshold=-0.3, occupied_threshold=0.6)
+    per_cell = OccupancyGrid(grid, MappingConfig(**worked))
     per_cell.insert_scan(pose, ranges, angles, 3.5)
     assert per_cell.belief()[5, 9] == OCCUPIED
-    assert per_cell.log_odds[5, 9] == pytest.approx(CFG.log_odds_hit)
-    per_beam = OccupancyGrid(grid, MappingConfig(resolution_m=0.1, scan_update="per_beam"))
+    assert per_cell.log_odds[5, 9] == pytest.approx(0.85)
+    per_beam = OccupancyGrid(grid, MappingConfig(**worked, scan_update="per_beam"))
     per_beam.insert_scan(pose, ranges, angles, 3.5)
     np.testing.assert_allclose(per_beam.log_odds[5, 2:11],
                                [-1.6] * 7 + [0.85 - 1.2, 2.55], rtol=1e-6)
