@@ -567,6 +567,18 @@ class SlamConfig:
     """See ``match_range_noise_std_m``. Off by default: replaying oracle exploration paths of
     two medium SLAM-suite offices under the realistic profile (three seeds each), weighting by
     the realistic 1 % raised the trajectory error (0.233 against 0.166 m in one of them)."""
+    match_map_reach: bool = True
+    """Keyframe matches leave out the scan points that lie (at the prediction) beyond the
+    lidar's range, less ``match_map_reach_margin_m``, from every keyframe of the local map:
+    the map cannot hold what none of its keyframes could see, and such points, nothing to
+    match at the true pose, pull the match back towards the keyframes behind (each keyframe
+    came out about 0.7 mm short per 0.2 m driven without it, a map too small by 0.34 %). With
+    wall-axes headings, over the SLAM suite's 14 offices and episode seeds 0 / 1 / 2, it took the
+    lowest map accuracy from 0.9516 / 0.9475 / 0.9596 to 0.9464 / 0.9653 / 0.9627 and the mean
+    from 0.9682 / 0.9685 / 0.9702 to 0.9704 / 0.9722 / 0.9715. Without wall-axes headings it had
+    raised the worst trajectory error (0.079 to 0.172 m, seed 0)."""
+    match_map_reach_margin_m: float = 0.2
+    """See ``match_map_reach`` (metres)."""
     match_min_points: int = 40
     """Scans with fewer valid returns are not matched (odometry is used)."""
     min_match_quality: float = 0.5
@@ -619,6 +631,16 @@ class SlamConfig:
     """A loop closure is accepted only at or above this match quality. On an embedded office,
     scans forced onto places 2 m or more away reached 0.83 at most, while 90 % of true revisits
     (within ``loop_radius_m``) scored above 0.84."""
+    loop_max_correction_m: float = 0.05
+    """A loop closure may move the latest keyframe from its estimate by at most this (metres)...
+    """
+    loop_max_correction_per_m: float = 0.02
+    """...plus this much per metre of keyframe path from the candidate to the latest keyframe:
+    the drift the front end can have gathered on the way. A match that asks for more has slid
+    along a corridor. With wall-axes headings, nearest-frontier exploration of the
+    ``figure_eight`` corridor map (seed 0) accepted two closures 20 keyframes (4 m) apart that
+    moved the keyframe 0.24 and 0.29 m along a straight corridor, one of them 0.5 m off the
+    truth."""
     prior_sigma_xy_m: float = 1e-3
     """Prior on the first keyframe (the map frame is the start pose)."""
     prior_sigma_yaw_rad: float = 1e-3
@@ -654,6 +676,35 @@ class SlamConfig:
     """The map is redrawn when an optimisation moves a keyframe by more than this..."""
     redraw_tolerance_rad: float = 0.006
     """...or turns one by more than this (0.006 rad moves a point 3.5 m away by 2 cm)."""
+    manhattan_heading: bool = True
+    """Whether keyframes get a heading factor from the office's wall directions (the
+    Manhattan-world assumption, :mod:`rasls.mapping.manhattan`): the first keyframe scan that
+    shows wall axes fixes their direction in the map frame (the start's heading is exact; later
+    keyframes have drifted), and every later keyframe whose scan shows them within
+    ``manhattan_window_rad`` of where its matched heading puts them gets a prior on its
+    heading, modulo a quarter turn, of ``manhattan_sigma_yaw_rad``. A scan that shows no axes
+    there (a wall at another angle, clutter) adds nothing. Over the SLAM suite's 14 offices
+    and episode seeds 0 / 1 / 2 it took the median trajectory error from 0.045 / 0.040 / 0.047
+    to 0.037 / 0.030 / 0.037 m, the worst from 0.079 / 0.124 / 0.083 to 0.065 / 0.083 / 0.061 m
+    and the lowest map accuracy from 0.9485 / 0.9281 / 0.9389 to 0.9516 / 0.9475 / 0.9596
+    (before ``match_map_reach``); in the medium grid office (seed 0) the keyframes' heading
+    error fell from 0.33 to 0.11 degrees rms."""
+    manhattan_sigma_yaw_rad: float = 0.003
+    """Standard deviation of a wall-axes heading factor (radians). On the keyframes of a large
+    crowded SLAM-suite office the axes' direction erred by 0.08 degrees rms (1.4 mrad)."""
+    manhattan_window_rad: float = 0.035
+    """The axes are searched this far either side of where the matched heading puts them; found
+    on the edge, the keyframe gets no factor (radians)."""
+    manhattan_step_rad: float = 0.0035
+    """Step of that search, refined by a parabola (radians)."""
+    manhattan_min_contrast: float = 1.5
+    """A scan shows wall axes when its projections on them are at least this many times sharper
+    than an eighth of a turn away (:attr:`rasls.mapping.manhattan.WallAxes.contrast`)."""
+    manhattan_bin_m: float = 0.01
+    """Histogram bin of the projected scan points (metres)."""
+    manhattan_blur_m: float = 0.01
+    """Half-width of the two box blurs of that histogram, about the lidar's range noise
+    (metres)."""
 
     def __post_init__(self) -> None:
         require(self.backend in SLAM_BACKENDS, "SlamConfig", "backend",
@@ -667,8 +718,12 @@ class SlamConfig:
                          "odometry_sigma_yaw_rad", "loop_sigma_xy_m", "loop_sigma_yaw_rad",
                          "loop_robust_k", "relinearize_threshold",
                          "loop_submap_radius_m", "match_covariance_step_m",
-                         "match_prior_sigma_xy_m", "match_prior_sigma_yaw_rad")
+                         "match_prior_sigma_xy_m", "match_prior_sigma_yaw_rad",
+                         "manhattan_sigma_yaw_rad", "manhattan_window_rad",
+                         "manhattan_step_rad", "manhattan_bin_m", "loop_max_correction_m")
         require_non_negative(self, "match_window_xy_m", "match_window_yaw_rad",
+                             "manhattan_blur_m", "loop_max_correction_per_m",
+                             "match_map_reach_margin_m",
                              "match_range_noise_std_m", "match_range_noise_fraction",
                              "loop_window_xy_m", "loop_window_yaw_rad", "redraw_tolerance_m",
                              "local_map_reuse_margin_m", "local_map_reuse_distance_m",
@@ -688,7 +743,10 @@ class SlamConfig:
             require_int(self, low, name)
         require(self.match_covariance_max_ratio >= 1, "SlamConfig", "match_covariance_max_ratio",
                 "must be at least 1", self.match_covariance_max_ratio)
-        for name in ("keyframe_matching", "loop_closure", "match_covariance"):
+        require(self.manhattan_min_contrast >= 1, "SlamConfig", "manhattan_min_contrast",
+                "must be at least 1", self.manhattan_min_contrast)
+        for name in ("keyframe_matching", "loop_closure", "match_covariance",
+                     "manhattan_heading", "match_map_reach"):
             require(isinstance(getattr(self, name), bool), "SlamConfig", name,
                     "must be true or false", getattr(self, name))
         require(self.loop_robust_kernel in LOOP_ROBUST_KERNELS, "SlamConfig",

@@ -359,7 +359,9 @@ def test_loop_closure_lowers_the_trajectory_error(office):
 
 def test_loop_closure_corrects_odometry_drift(office, world):
     """Without keyframe matching (odometry factors only) the drift is large, and the closure
-    round the start room takes most of it out and redraws the map."""
+    round the start room takes most of it out and redraws the map. (The limit on a closure's
+    correction, ``loop_max_correction_per_m``, bounds what a scan-matched front end drifts;
+    odometry alone at twice the default noise drifts further, so it is lifted here.)"""
     tour = record_tour(office, tour_poses(office, START_ROOM_LOOP, world), world,
                        np.random.default_rng(1))
     grid = map_grid_for(office, world)
@@ -367,7 +369,8 @@ def test_loop_closure_corrects_odometry_drift(office, world):
     ates = {}
     for closing in (True, False):
         slam = PoseGraphSlam(grid, world.mapping,
-                             pose_graph(keyframe_matching=False, loop_closure=closing))
+                             pose_graph(keyframe_matching=False, loop_closure=closing,
+                                        loop_max_correction_per_m=1.0))
         ates[closing] = absolute_trajectory_error(
             run_slam(slam, tour, noise, np.random.default_rng(2)), truth_of(tour))
         if closing:
@@ -422,13 +425,20 @@ def test_redraw_spikes_raw_change_but_not_the_filtered_map_gain(office, world, l
 
 
 def test_redraw_rebuilds_the_map_from_the_keyframes(office, world, long_tour):
-    slam = PoseGraphSlam(map_grid_for(office, world), world.mapping, pose_graph())
+    """A redraw draws the map afresh from the keyframes at their optimised poses. The
+    trajectory moves by less than the redraw tolerances: the wall-axes heading factors let
+    every optimisation nudge the older keyframes, by less than would have redrawn the map."""
+    config = pose_graph()
+    slam = PoseGraphSlam(map_grid_for(office, world), world.mapping, config)
     tour = dataclasses.replace(long_tour, poses=long_tour.poses[:60], scans=long_tour.scans[:60])
     run_slam(slam, tour, world.odometry, np.random.default_rng(0))
     trajectory, revision = slam.trajectory, slam.map_revision
     slam.redraw()
     assert slam.map_revision == revision + 1
-    np.testing.assert_allclose(slam.trajectory, trajectory, atol=1e-9)
+    np.testing.assert_allclose(slam.trajectory[:, :2], trajectory[:, :2],
+                               atol=config.redraw_tolerance_m)
+    assert np.abs(wrap_angle(slam.trajectory[:, 2] - trajectory[:, 2])).max() <= \
+        config.redraw_tolerance_rad
     fresh = OracleSlam(slam.grid, world.mapping)
     fresh.reset(slam.keyframe_poses[0])
     for pose, scan in zip(slam.keyframe_poses, slam._kf_scans, strict=True):

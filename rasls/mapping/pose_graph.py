@@ -8,17 +8,25 @@
   the scan itself (for redraws).
 * **Front end.** A new keyframe's pose is predicted by composing the odometry onto the last
   keyframe's optimised pose and refined by :func:`~rasls.mapping.scan_matching.match_scan` on
-  the likelihood field of the last ``local_map_keyframes`` keyframe scans. A match of quality at
-  least ``min_match_quality`` gives a keyframe-to-keyframe factor with the scan-matching sigmas;
-  otherwise the raw odometry gives one with the looser odometry sigmas.
+  the likelihood field of the last ``local_map_keyframes`` keyframe scans, scoring only the scan
+  points within the lidar's reach of one of those keyframes (``match_map_reach``). A match of
+  quality at least ``min_match_quality`` gives a keyframe-to-keyframe factor with the
+  scan-matching sigmas; otherwise the raw odometry gives one with the looser odometry sigmas.
+* **Wall axes** (``manhattan_heading``). Office walls run along two perpendicular directions;
+  once the first keyframe that shows them has fixed their direction in the map frame (the first
+  keyframe's pose is the start's, exactly), a keyframe whose scan shows them
+  (:func:`~rasls.mapping.manhattan.wall_axes`) near where its matched heading puts them gets a
+  heading prior, modulo a quarter turn, so that the heading does not drift with the distance
+  driven.
 * **Loop closures.** Candidates are earlier keyframes whose estimate lies within
   ``loop_radius_m`` of the new keyframe and at least ``loop_min_keyframe_gap`` keyframes back;
   the nearest, then the oldest, is matched (a wider window) on its submap (its scan,
   ``loop_submap_keyframes`` neighbours each side and the old keyframes near it, see
   :meth:`PoseGraphSlam.loop_submap`), and the closure is accepted only at a quality of at least
-  ``loop_min_quality``. Accepted closures are robust (Huber or Cauchy) factors; with
-  ``match_covariance`` their x-y covariance follows the curvature of the match's score (long
-  along a corridor).
+  ``loop_min_quality`` and when it moves the keyframe no further than the drift allowed since
+  the candidate (:meth:`PoseGraphSlam.allowed_loop_correction`). Accepted closures are robust
+  (Huber or Cauchy) factors; with ``match_covariance`` their x-y covariance follows the
+  curvature of the match's score (long along a corridor).
 * **Back end.** One ``gtsam.ISAM2`` per episode; every keyframe is one incremental update, a loop
   closure adds ``loop_extra_iterations`` more.
 * **Map.** Every scan is inserted incrementally at the current estimate (the odometry since the
@@ -43,6 +51,13 @@ import numpy as np
 
 from rasls.config import MappingConfig, SlamConfig
 from rasls.mapping.grid import GridGeometry
+from rasls.mapping.manhattan import (
+    WallAxes,
+    axes_direction,
+    heading_from_axes,
+    wall_axes,
+    wrap_quarter,
+)
 from rasls.mapping.scan_matching import (
     LikelihoodField,
     MatchResult,
@@ -62,6 +77,16 @@ FIELD_MARGIN_SIGMAS = 1.0
 """The likelihood field reaches this many ``match_sigma_m`` beyond where the scan can land."""
 NO_KEYFRAME = -1
 """Anchor of a trajectory pose taken before the first keyframe (its offset is the pose)."""
+FREE_XY_SIGMA_M = 1e3
+"""x-y standard deviation of a heading-only factor (a ``Pose2`` factor that leaves the relative
+position free)."""
+OFFICE_AXES_KEY = gtsam.symbol("a", 0)
+"""Key of the office's wall axes in the graph (a ``Pose2`` whose heading is their direction;
+larger than every keyframe's index)."""
+FREE_AXES_PRIOR_SIGMA_M = 1.0
+FREE_AXES_PRIOR_SIGMA_RAD = 1e3
+"""The prior that anchors the axes variable's meaningless position and leaves its heading
+free."""
 
 
 def compose_poses(poses_xyyaw: np.ndarray, deltas_xyyaw: np.ndarray) -> np.ndarray:
@@ -93,6 +118,14 @@ class PoseGraphStats:
     loop_attempts: int = 0
     loop_closures: int = 0
     loop_rejections: int = 0
+    loop_slides: int = 0
+    """Rejections (counted in ``loop_rejections`` too) of closures that would have moved the
+    keyframe further than the drift allowed (:meth:`PoseGraphSlam.allowed_loop_correction`)."""
+    heading_factors: int = 0
+    """Keyframes given a wall-axes heading factor (``manhattan_heading``)."""
+    heading_misses: int = 0
+    """Keyframes after the first that showed wall axes whose scan showed none near the
+    prediction."""
     redraws: int = 0
     keyframe_s: float = 0.0
     """Matching and optimisation, summed over keyframes (loop closures included)."""
@@ -166,6 +199,7 @@ class PoseGraphSlam(SlamBackend):
         self._loop_pairs: list[tuple[int, int]] = []
         self._loop_measured: list[np.ndarray] = []
         self._local_field: tuple[LikelihoodField, int, tuple[float, float]] | None = None
+        self._office_axes: float | None = None
         self.stats = PoseGraphStats()
 
     @property
@@ -199,6 +233,13 @@ class PoseGraphSlam(SlamBackend):
         into the graph (the later keyframe in the frame of the earlier one), in the order of
         :attr:`loop_closures`."""
         return np.asarray(self._loop_measured, dtype=np.float64).reshape(-1, 3)
+
+    @property
+    def office_axes_rad(self) -> float | None:
+        """The direction of the office's wall axes in the map frame, in ``[-pi/4, pi/4)``, as
+        the graph estimates it (``None`` before a keyframe has shown them, or with
+        ``manhattan_heading`` off)."""
+        return self._office_axes
 
     @property
     def keyframe_truth(self) -> np.ndarray:
@@ -255,10 +296,13 @@ class PoseGraphSlam(SlamBackend):
     def _first_keyframe(self, pose: np.ndarray, scan: LidarScan) -> None:
         graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
         graph.add(gtsam.PriorFactorPose2(0, _pose2(pose), self._prior_noise))
+        points = scan_points(scan)
+        for factor in self._heading_factors(0, pose, points, values):
+            graph.add(factor)
         values.insert(0, _pose2(pose))
         self._isam.update(graph, values)
         self._kf_poses = np.asarray(pose, dtype=np.float64).reshape(1, 3).copy()
-        self._add_keyframe_scan(scan, scan_points(scan))
+        self._add_keyframe_scan(scan, points)
         self._odometry = np.zeros(3)
         self.stats.keyframes += 1
 
@@ -279,6 +323,8 @@ class PoseGraphSlam(SlamBackend):
         graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
         graph.add(gtsam.BetweenFactorPose2(k - 1, k, _pose2(relative_pose(self._kf_poses[-1],
                                                                            measured)), noise))
+        for factor in self._heading_factors(k, measured, points, values):
+            graph.add(factor)
         values.insert(k, _pose2(measured))
         self._isam.update(graph, values)
         before = self._kf_poses
@@ -300,6 +346,59 @@ class PoseGraphSlam(SlamBackend):
             return True
         return False
 
+    def _heading_factors(self, k: int, pose: np.ndarray, points: np.ndarray,
+                         values: gtsam.Values) -> list[gtsam.NonlinearFactor]:
+        """The wall-axes factors keyframe ``k`` (at ``pose``, its measured pose, scan end points
+        ``points`` in its robot frame) brings, if any. The office's axes are a variable of the
+        graph (``OFFICE_AXES_KEY``, a pose whose heading is their direction): the first keyframe
+        whose scan shows them adds it to ``values``, at the direction it sees, under a prior
+        that leaves it free; that keyframe and every later one whose scan shows the axes near
+        where ``pose`` puts them get a factor tying their heading to it."""
+        cfg = self.slam_config
+        if not cfg.manhattan_heading:
+            return []
+        if self._office_axes is None:
+            axes = self._wall_axes(points, None)
+            if axes is None:
+                return []
+            self._office_axes = axes_direction(float(pose[2]), axes.angle_rad)
+            start = gtsam.Pose2(0.0, 0.0, self._office_axes)
+            values.insert(OFFICE_AXES_KEY, start)
+            free = _diagonal(FREE_AXES_PRIOR_SIGMA_M, FREE_AXES_PRIOR_SIGMA_RAD)
+            return [gtsam.PriorFactorPose2(OFFICE_AXES_KEY, start, free),
+                    self._heading_factor(k, pose, axes.angle_rad)]
+        axes = self._wall_axes(points, float(wrap_quarter(self._office_axes - pose[2])))
+        if axes is None:
+            self.stats.heading_misses += 1
+            return []
+        return [self._heading_factor(k, pose, axes.angle_rad)]
+
+    def _wall_axes(self, points: np.ndarray, around_rad: float | None) -> WallAxes | None:
+        """:func:`wall_axes` of a scan under the configured search; ``None`` also when the
+        contrast is below ``manhattan_min_contrast``."""
+        cfg = self.slam_config
+        axes = wall_axes(points, bin_m=cfg.manhattan_bin_m, blur_m=cfg.manhattan_blur_m,
+                         step_rad=cfg.manhattan_step_rad, min_points=cfg.match_min_points,
+                         around_rad=around_rad, within_rad=cfg.manhattan_window_rad)
+        if axes is None or axes.contrast < cfg.manhattan_min_contrast:
+            return None
+        return axes
+
+    def _heading_factor(self, k: int, pose: np.ndarray,
+                        axes_in_scan_rad: float) -> gtsam.BetweenFactorPose2:
+        """A factor on keyframe ``k``'s heading relative to the office's axes: the one, of the
+        four that put wall axes seen at ``axes_in_scan_rad`` along the axes, nearest ``pose``'s;
+        the relative position is free."""
+        assert self._office_axes is not None
+        axes = self._office_axes
+        relative_yaw = heading_from_axes(0.0, axes_in_scan_rad, float(pose[2]) - axes)
+        c, s = math.cos(axes), math.sin(axes)
+        x, y = float(pose[0]), float(pose[1])
+        self.stats.heading_factors += 1
+        return gtsam.BetweenFactorPose2(
+            OFFICE_AXES_KEY, k, gtsam.Pose2(c * x + s * y, -s * x + c * y, relative_yaw),
+            _diagonal(FREE_XY_SIGMA_M, self.slam_config.manhattan_sigma_yaw_rad))
+
     def _add_keyframe_scan(self, scan: LidarScan, points: np.ndarray) -> None:
         cfg = self.slam_config
         self._kf_points.append(points)
@@ -311,30 +410,47 @@ class PoseGraphSlam(SlamBackend):
 
     def match_local(self, points: np.ndarray, predicted: np.ndarray) -> MatchResult | None:
         """Match scan points ``[n, 2]`` (robot frame) around ``predicted`` on the likelihood field
-        of the last ``local_map_keyframes`` keyframes; ``None`` without enough points (or with
-        ``keyframe_matching`` off)."""
+        of the last ``local_map_keyframes`` keyframes (with ``match_map_reach``, only the points
+        within their reach, :meth:`within_map_reach`, when enough are); ``None`` without enough
+        points (or with ``keyframe_matching`` off)."""
         cfg = self.slam_config
         if (not cfg.keyframe_matching or len(points) < cfg.match_min_points
                 or self.keyframe_count == 0):
             return None
         k = self.keyframe_count
+        first_local = max(0, k - cfg.local_map_keyframes)
         reach = reach_bounds(points, predicted, self.window,
                              FIELD_MARGIN_SIGMAS * cfg.match_sigma_m)
         cached = self._local_field
         if (cached is None or k - cached[1] > cfg.local_map_reuse_keyframes
                 or math.dist(cached[2], predicted[:2]) > cfg.local_map_reuse_distance_m
                 or not cached[0].covers(reach)):
-            first = max(0, k - cfg.local_map_keyframes)
             submap = np.vstack([transform_points(self._kf_poses[i], self._kf_polylines[i])
-                                for i in range(first, k)])
+                                for i in range(first_local, k)])
             (x0, y0), (x1, y1) = reach
             grow = cfg.local_map_reuse_margin_m if cfg.local_map_reuse_keyframes else 0.0
             field = LikelihoodField.from_points(submap, ((x0 - grow, y0 - grow),
                                                          (x1 + grow, y1 + grow)),
                                                 cfg.match_resolution_m, cfg.match_sigma_m)
             cached = self._local_field = (field, k, (float(predicted[0]), float(predicted[1])))
+        weights = self.point_weights(points)
+        if cfg.match_map_reach:
+            within = self.within_map_reach(points, predicted, range(first_local, k))
+            if np.count_nonzero(within) >= cfg.match_min_points:
+                weights = np.where(within, weights, 0.0)
         return match_scan(cached[0], points, predicted, self.window, cfg.match_inlier_distance_m,
-                          self.point_weights(points))
+                          weights)
+
+    def within_map_reach(self, points: np.ndarray, predicted: np.ndarray,
+                         keyframes: range) -> np.ndarray:
+        """``[n]`` whether each scan point (robot frame, placed at ``predicted``) lies within the
+        lidar's range, less ``match_map_reach_margin_m``, of one of ``keyframes``."""
+        reach = (self._kf_scans[keyframes.stop - 1].max_range_m
+                 - self.slam_config.match_map_reach_margin_m)
+        placed = transform_points(predicted, points)
+        origins = self._kf_poses[keyframes.start:keyframes.stop, :2]
+        nearest = np.min(np.linalg.norm(placed[:, None, :] - origins[None], axis=2), axis=1)
+        return nearest <= reach
 
     def point_weights(self, points: np.ndarray) -> np.ndarray:
         """Weights ``[n]`` of scan points ``[n, 2]`` (robot frame) in a match's score: the
@@ -465,12 +581,19 @@ class PoseGraphSlam(SlamBackend):
         return result, True
 
     def _accept_loop(self, candidate: int, result: MatchResult | None) -> bool:
-        """Add the closure factor of ``result`` when its quality passes; optimise."""
+        """Add the closure factor of ``result`` when its quality passes and it moves the latest
+        keyframe no further than the drift allowed since ``candidate``
+        (:meth:`allowed_loop_correction`); optimise."""
         cfg = self.slam_config
         if result is None or result.quality < cfg.loop_min_quality:
             self.stats.loop_rejections += 1
             return False
         k = self.keyframe_count - 1
+        correction = math.dist(result.pose[:2], result.prediction[:2])
+        if correction > self.allowed_loop_correction(candidate):
+            self.stats.loop_rejections += 1
+            self.stats.loop_slides += 1
+            return False
         graph = gtsam.NonlinearFactorGraph()
         measured = relative_pose(self._kf_poses[candidate], result.pose)
         noise = self._loop_noise
@@ -487,9 +610,24 @@ class PoseGraphSlam(SlamBackend):
         self.stats.loop_closures += 1
         return True
 
+    def allowed_loop_correction(self, candidate: int) -> float:
+        """How far (metres) a loop closure on ``candidate`` may move the latest keyframe from its
+        prediction: ``loop_max_correction_m`` plus ``loop_max_correction_per_m`` per metre of
+        the keyframe path from ``candidate`` to the latest keyframe."""
+        cfg = self.slam_config
+        path = self._kf_poses[candidate:, :2]
+        travelled = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+        return cfg.loop_max_correction_m + cfg.loop_max_correction_per_m * travelled
+
     def _estimate(self) -> np.ndarray:
-        poses = np.asarray(gtsam.utilities.extractPose2(self._isam.calculateEstimate()),
+        """The optimised keyframe poses ``[K, 3]``; updates the office's axes when they are in
+        the graph."""
+        values = self._isam.calculateEstimate()
+        poses = np.asarray(gtsam.utilities.extractPose2(values),
                            dtype=np.float64).reshape(-1, 3).copy()
+        if values.exists(OFFICE_AXES_KEY):  # the largest key: the last row
+            self._office_axes = float(wrap_quarter(poses[-1, 2]))
+            poses = poses[:-1]
         poses[:, 2] = wrap_angle(poses[:, 2])
         return poses
 
