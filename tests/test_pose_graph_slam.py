@@ -401,6 +401,53 @@ def test_wrong_loop_closure_is_rejected(office, world, long_tour):
     assert accepted and result.quality > 0.95
 
 
+@pytest.mark.parametrize(("max_correction_m", "accepted"), [(0.05, False), (1.0, True)])
+def test_a_closure_that_corrects_more_than_the_allowed_drift_is_refused(
+        office, world, long_tour, max_correction_m, accepted):
+    """The true revisit of the start, matched from a prediction 0.2 m off: the match finds the
+    revisit (a 0.2 m correction). Allowed 0.05 m and nothing per metre it is refused as a slide;
+    allowed 1 m it is taken."""
+    slam = PoseGraphSlam(map_grid_for(office, world), world.mapping, pose_graph(
+        loop_max_correction_m=max_correction_m, loop_max_correction_per_m=0.0))
+    run_slam(slam, long_tour, world.odometry, np.random.default_rng(0))
+    poses = slam.keyframe_poses
+    latest = len(poses) - 1
+    distance = np.linalg.norm(poses[:, :2] - poses[latest, :2], axis=1)
+    near = int(np.argmin(distance[: latest - slam.slam_config.loop_min_keyframe_gap]))
+    assert slam.allowed_loop_correction(near) == pytest.approx(max_correction_m)
+    slides = slam.stats.loop_slides
+    result, took = slam.try_loop_closure(near, predicted=poses[latest] + [0.2, 0.0, 0.0])
+    assert result is not None and result.quality >= slam.slam_config.loop_min_quality
+    assert np.hypot(*(result.pose - result.prediction)[:2]) > 0.15
+    assert took is accepted
+    assert slam.stats.loop_slides == slides + (0 if accepted else 1)
+
+
+def test_allowed_loop_correction_grows_with_the_path_since_the_candidate(office, world,
+                                                                         long_tour):
+    slam = PoseGraphSlam(map_grid_for(office, world), world.mapping, pose_graph(
+        loop_max_correction_m=0.05, loop_max_correction_per_m=0.02))
+    run_slam(slam, long_tour, world.odometry, np.random.default_rng(0))
+    poses = slam.keyframe_poses
+    path_from_10 = np.linalg.norm(np.diff(poses[10:, :2], axis=0), axis=1).sum()
+    assert slam.allowed_loop_correction(10) == pytest.approx(0.05 + 0.02 * path_from_10)
+    assert slam.allowed_loop_correction(len(poses) - 1) == pytest.approx(0.05)
+
+
+def test_within_map_reach_is_the_lidar_range_less_the_margin(office, world, long_tour):
+    """Keyframe 0 alone, the points placed at its pose: the lidar reaches 3.5 m, less the 0.2 m
+    margin, so a point 3.2 m away is within the map's reach and one 3.4 m away is not."""
+    slam = PoseGraphSlam(map_grid_for(office, world), world.mapping,
+                         pose_graph(match_map_reach_margin_m=0.2))
+    run_slam(slam, dataclasses.replace(long_tour, poses=long_tour.poses[:5],
+                                       scans=long_tour.scans[:5]),
+             world.odometry, np.random.default_rng(0))
+    assert world.lidar.max_range_m == 3.5
+    points = np.array([[3.2, 0.0], [0.0, -3.25], [3.4, 0.0], [-2.5, 2.5]])
+    within = slam.within_map_reach(points, slam.keyframe_poses[0], range(0, 1))
+    assert within.tolist() == [True, True, False, False]
+
+
 def test_redraw_spikes_raw_change_but_not_the_filtered_map_gain(office, world, long_tour):
     """Across the redraws of loop closures, many cells change (walls move, cells seen only by
     non-keyframe scans are dropped), but filter_new_area keeps almost none of them."""
