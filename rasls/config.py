@@ -571,12 +571,13 @@ class SlamConfig:
     """Keyframe matches leave out the scan points that lie (at the prediction) beyond the
     lidar's range, less ``match_map_reach_margin_m``, from every keyframe of the local map:
     the map cannot hold what none of its keyframes could see, and such points, nothing to
-    match at the true pose, pull the match back towards the keyframes behind (each keyframe
-    came out about 0.7 mm short per 0.2 m driven without it, a map too small by 0.34 %). With
-    wall-axes headings, over the SLAM suite's 14 offices and episode seeds 0 / 1 / 2, it took the
-    lowest map accuracy from 0.9516 / 0.9475 / 0.9596 to 0.9464 / 0.9653 / 0.9627 and the mean
-    from 0.9682 / 0.9685 / 0.9702 to 0.9704 / 0.9722 / 0.9715. Without wall-axes headings it had
-    raised the worst trajectory error (0.079 to 0.172 m, seed 0)."""
+    match at the true pose, pull the match back towards the keyframes behind. Nearest-frontier
+    exploration of three SLAM-suite offices (large crowded, medium grid, large hallway; loop
+    closures off, seed 0): the mean error of the distance between consecutive keyframes went
+    from -0.30 / -1.08 / -0.82 mm (a map too small by up to 0.5 %) to -0.15 / -0.13 / -0.11 mm.
+    (In a synthetic straight corridor with door gaps it pushed the matches forward instead, by
+    about 2 mm per 0.2 m keyframe.) Without wall-axes headings it had raised the suite's worst
+    trajectory error (0.079 to 0.172 m, seed 0)."""
     match_map_reach_margin_m: float = 0.2
     """See ``match_map_reach`` (metres)."""
     match_min_points: int = 40
