@@ -679,17 +679,15 @@ class SlamConfig:
     """...or turns one by more than this (0.006 rad moves a point 3.5 m away by 2 cm)."""
     manhattan_heading: bool = True
     """Whether keyframes get a heading factor from the office's wall directions (the
-    Manhattan-world assumption, :mod:`rasls.mapping.manhattan`): the first keyframe scan that
-    shows wall axes fixes their direction in the map frame (the start's heading is exact; later
-    keyframes have drifted), and every later keyframe whose scan shows them within
-    ``manhattan_window_rad`` of where its matched heading puts them gets a prior on its
-    heading, modulo a quarter turn, of ``manhattan_sigma_yaw_rad``. A scan that shows no axes
-    there (a wall at another angle, clutter) adds nothing. Over the SLAM suite's 14 offices
-    and episode seeds 0 / 1 / 2 it took the median trajectory error from 0.045 / 0.040 / 0.047
-    to 0.037 / 0.030 / 0.037 m, the worst from 0.079 / 0.124 / 0.083 to 0.065 / 0.083 / 0.061 m
-    and the lowest map accuracy from 0.9485 / 0.9281 / 0.9389 to 0.9516 / 0.9475 / 0.9596
-    (before ``match_map_reach``); in the medium grid office (seed 0) the keyframes' heading
-    error fell from 0.33 to 0.11 degrees rms."""
+    Manhattan-world assumption, :mod:`rasls.mapping.manhattan`). The direction of the office's
+    axes is a variable of the graph, first set where the first keyframe scan that shows them
+    sees them (that keyframe's heading is the start's, exact); every keyframe whose scan shows
+    them within ``manhattan_window_rad`` of where its matched heading puts them gets a factor
+    of ``manhattan_sigma_yaw_rad`` tying its heading, modulo a quarter turn, to it. A scan that
+    shows no axes there (a wall at another angle, clutter) adds nothing. In the medium grid
+    SLAM-suite office (seed 0) the keyframes' heading error fell from 0.33 to 0.10 degrees rms;
+    the suite's figures with it, ``match_map_reach`` and the loop-correction limit are in the
+    README (*SLAM suite*)."""
     manhattan_sigma_yaw_rad: float = 0.003
     """Standard deviation of a wall-axes heading factor (radians). On the keyframes of a large
     crowded SLAM-suite office the axes' direction erred by 0.08 degrees rms (1.4 mrad)."""

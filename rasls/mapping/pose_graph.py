@@ -12,12 +12,12 @@
   points within the lidar's reach of one of those keyframes (``match_map_reach``). A match of
   quality at least ``min_match_quality`` gives a keyframe-to-keyframe factor with the
   scan-matching sigmas; otherwise the raw odometry gives one with the looser odometry sigmas.
-* **Wall axes** (``manhattan_heading``). Office walls run along two perpendicular directions;
-  once the first keyframe that shows them has fixed their direction in the map frame (the first
-  keyframe's pose is the start's, exactly), a keyframe whose scan shows them
+* **Wall axes** (``manhattan_heading``). Office walls run along two perpendicular directions.
+  Their direction in the map frame is a variable of the graph, first set where the first
+  keyframe that shows them sees them; every keyframe whose scan shows them
   (:func:`~rasls.mapping.manhattan.wall_axes`) near where its matched heading puts them gets a
-  heading prior, modulo a quarter turn, so that the heading does not drift with the distance
-  driven.
+  factor tying its heading, modulo a quarter turn, to that variable, so that the heading does
+  not drift with the distance driven.
 * **Loop closures.** Candidates are earlier keyframes whose estimate lies within
   ``loop_radius_m`` of the new keyframe and at least ``loop_min_keyframe_gap`` keyframes back;
   the nearest, then the oldest, is matched (a wider window) on its submap (its scan,
