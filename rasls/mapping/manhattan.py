@@ -11,8 +11,8 @@ the scan-matched chain of keyframe headings does.
 The sharpness of a projection is the sum of squares of a histogram of the projected coordinates,
 smoothed to about the range noise: it is largest when the points of each wall face fall in one
 bin. Furniture standing at other angles spreads out under every direction and only lowers the
-contrast; :attr:`WallAxes.contrast` (the sharpness at the best direction against the median over
-all directions) says how clearly the scan shows the axes.
+contrast; :attr:`WallAxes.contrast` (the sharpness at the best direction against the sharpness
+halfway between the axes) says how clearly the scan shows them.
 """
 
 from __future__ import annotations
@@ -25,6 +25,9 @@ import numpy as np
 
 QUARTER_TURN_RAD = math.pi / 2
 """The period of a pair of perpendicular wall directions."""
+COARSE_STEP_RAD = math.radians(2.0)
+"""Step of the search over a whole quarter turn that :func:`wall_axes` makes without a
+prediction (the refinement then searches within one such step)."""
 
 
 def wrap_quarter(angle_rad: np.ndarray | float) -> np.ndarray | float:
@@ -115,7 +118,7 @@ def _sharpness_kernel(px: np.ndarray, py: np.ndarray, angles: np.ndarray, bin_m:
 
 def wall_axes(points_xy: np.ndarray, *, bin_m: float, blur_m: float, step_rad: float,
               min_points: int, around_rad: float | None = None, within_rad: float = 0.0,
-              coarse_step_rad: float = math.radians(2.0)) -> WallAxes | None:
+              coarse_step_rad: float = COARSE_STEP_RAD) -> WallAxes | None:
     """The wall directions of a scan's end points ``[n, 2]`` (metres, any frame; non-finite rows
     are ignored), searched on a grid of ``step_rad`` within ``within_rad`` of ``around_rad`` and
     refined by a parabola through the best three. Without ``around_rad`` the search first takes
