@@ -380,6 +380,13 @@ class NavigationConfig:
     start_snap_radius_m: float = 0.3
     """A robot standing inside the inflated zone (after a close pass) plans from the nearest
     free cell within this radius."""
+    recovery_inflation_margin_m: float = 0.0
+    """Clearance beyond the robot radius of the last recovery plan, metres. When no plan exists
+    even on the lidar's obstacles alone, the navigator plans once more with the obstacles
+    inflated by the radius plus this margin (and the frontier-driven baselines judge their goals
+    the same way), as a costmap reset to a smaller inflation would: a robot that drove into a
+    tight spot while the map was incomplete (between a table's legs, say) can drive out again.
+    Equal to ``inflation_margin_m``, the recovery is off."""
     clearance_weight: float = 2.0
     """A* cost added to a cell next to the blocked zone, fading to 0 at ``clearance_falloff_m``
     (0 disables it), so that paths keep off walls when there is room."""
@@ -403,6 +410,9 @@ class NavigationConfig:
         require_non_negative(self, "inflation_margin_m", "goal_snap_radius_m",
                              "start_snap_radius_m", "clearance_weight", "slowdown_distance_m",
                              "max_corner_cut_m", "shortcut_slack_cells")
+        require(0 <= self.recovery_inflation_margin_m <= self.inflation_margin_m,
+                "NavigationConfig", "recovery_inflation_margin_m",
+                "must lie in [0, inflation_margin_m]", self.recovery_inflation_margin_m)
         require_positive(self, "goal_tolerance_m", "lookahead_m", "heading_tolerance_rad",
                          "replan_period_s", "timeout_s", "clearance_falloff_m", "turn_gain_per_s")
         require(0 < self.turn_resume_fraction <= 1, "NavigationConfig", "turn_resume_fraction",

@@ -62,6 +62,22 @@ def test_no_reachable_frontier_gives_none():
                                                     np.array([3.0, 1.5, 0.0])) is None
 
 
+def test_a_frontier_behind_a_gap_that_only_the_margin_closes_is_judged_on_the_tight_costmap():
+    # The only opening is east; a partition at x = 5 m leaves a 0.5 m gap (rows 25..34), wider
+    # than the robot (0.44 m) but closed by its radius plus the 0.05 m margin.
+    belief = corridor(slice(0, 0), slice(10, 50))
+    belief[1:25, 100] = OCCUPIED
+    belief[35:-1, 100] = OCCUPIED
+    full, tight = (inflate(belief, GRID, 0.22, margin) for margin in (0.05, 0.0))
+    assert full[25:35, 100].all() and not tight[25:35, 100].all()
+    pose = np.array([3.0, 1.5, 0.0])
+    goal = NearestFrontierPlanner(GRID).choose_goal(belief, NO_SEMANTICS, pose)
+    assert goal is not None and goal[0] > 9.0
+    no_recovery = NavigationConfig(recovery_inflation_margin_m=0.05)
+    assert NearestFrontierPlanner(GRID, navigation=no_recovery).choose_goal(
+        belief, NO_SEMANTICS, pose) is None
+
+
 def test_bad_frontier_config_is_refused():
     with pytest.raises(ConfigError, match="min_frontier_cells"):
         FrontierConfig(min_frontier_cells=0)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import box_room
 
-from rasls.config import LidarConfig, NavigationConfig, RobotConfig, WorldConfig
+from rasls.config import ConfigError, LidarConfig, NavigationConfig, RobotConfig, WorldConfig
 from rasls.env.simulation import OfficeSimulation
 from rasls.mapping.grid import GridGeometry
 from rasls.navigation.navigator import NavigationStatus, Navigator
@@ -28,6 +28,7 @@ class FakeBase:
         self.grid = GridGeometry(0.0, 0.0, 0.05, 80, 120)
         self._blocked = np.zeros(self.grid.shape, dtype=bool)
         self.detections = np.zeros(self.grid.shape, dtype=bool)  # the camera's footprints
+        self.margin_only = np.zeros(self.grid.shape, dtype=bool)  # open on the tight costmap
         self.detections_after_s = 0.0  # the footprints count from this time on
         self.pose = np.array([0.5, 2.0, 0.0])
         self.t = 0.0
@@ -47,8 +48,10 @@ class FakeBase:
     def true_pose(self) -> np.ndarray:
         return self.pose.copy()
 
-    def blocked(self, use_detections: bool = True) -> np.ndarray:
+    def blocked(self, use_detections: bool = True, tight: bool = False) -> np.ndarray:
         blocked = self._blocked.copy()
+        if not tight:
+            blocked |= self.margin_only
         if use_detections and self.t >= self.detections_after_s:
             blocked |= self.detections
         if self.t >= self.wall_after_s:
@@ -108,6 +111,32 @@ def test_footprints_that_close_the_passage_during_the_drive_are_cleared_at_the_r
     closed = FakeBase(wall_after_s=3.0, wall_rows=slice(None))
     result = Navigator(ROBOT, NAV).navigate(closed, np.array([5.0, 2.0]))
     assert result.status == NavigationStatus.UNREACHABLE and result.path_length_m > 0.5
+
+
+def test_a_gap_that_only_the_inflation_margin_closes_is_driven_through_on_the_tight_costmap():
+    def walled_in() -> FakeBase:
+        base = FakeBase()
+        base._blocked[:, 58:62] = True  # a wall across the corridor at x = 3 m ...
+        base._blocked[38:42, 58:62] = False  # ... with a gap at y = 1.9..2.1 m that only the
+        base.margin_only[38:42, 58:62] = True  # full inflation margin closes
+        return base
+
+    base = walled_in()
+    result = Navigator(ROBOT, NAV).navigate(base, np.array([5.0, 2.0]))
+    # The tight costmap is kept for the rest of the drive: the checks against the map every
+    # second would otherwise find the path blocked and fail it.
+    assert result.reached and result.replans == 0
+    assert result.duration_s > 3 * NAV.replan_period_s
+    assert np.linalg.norm(base.pose[:2] - [5.0, 2.0]) <= NAV.goal_tolerance_m
+    no_recovery = dataclasses.replace(NAV, recovery_inflation_margin_m=NAV.inflation_margin_m)
+    assert Navigator(ROBOT, no_recovery).navigate(walled_in(), np.array([5.0, 2.0])).status == \
+        NavigationStatus.UNREACHABLE
+
+
+@pytest.mark.parametrize("margin_m", [-0.01, NAV.inflation_margin_m + 0.01])
+def test_a_recovery_margin_outside_zero_to_the_inflation_margin_is_refused(margin_m):
+    with pytest.raises(ConfigError, match="recovery_inflation_margin_m"):
+        dataclasses.replace(NAV, recovery_inflation_margin_m=margin_m)
 
 
 def test_timeout_fails_the_navigation():

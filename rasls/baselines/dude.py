@@ -130,7 +130,8 @@ class DudePlanner(GoalPlanner):
         """The next waypoint ``(x, y)`` in metres, or ``None`` when no frontier is reachable.
 
         Reachability is judged on the navigator's costmap with the detected furniture footprints
-        and, when that leaves no frontier, without them (the navigator's recovery).
+        and, when that leaves no frontier, on the costmaps the navigator falls back to
+        (:meth:`costmaps`).
         """
         self._blacklist.update(belief, nav_failed)
         planning_belief = fill_unknown_gaps(belief, self.navigation.unknown_gap_cells)
@@ -157,9 +158,12 @@ class DudePlanner(GoalPlanner):
         cells_rc = (np.concatenate([c.cells_rc for c in clusters]) if clusters
                     else np.zeros((0, 2), dtype=np.int64))
         cell_region = nearest_id.at(cells_rc)
-        best = self._closest_per_region(cells_rc, cell_region, belief, semantic > 0, pose)
-        if not best and semantic.any():
-            best = self._closest_per_region(cells_rc, cell_region, belief, None, pose)
+        best: dict[int, tuple[float, np.ndarray]] = {}
+        for footprints, tight in self.costmaps(semantic):
+            best = self._closest_per_region(cells_rc, cell_region, belief, footprints, pose,
+                                            tight)
+            if best:
+                break
         goal = self._tremaux(best, neighbours)
         self._blacklist.last_goal = goal
         return goal
@@ -196,11 +200,13 @@ class DudePlanner(GoalPlanner):
 
     def _closest_per_region(self, cells_rc: np.ndarray, cell_region: np.ndarray,
                             belief: np.ndarray, footprints: np.ndarray | None,
-                            pose: np.ndarray) -> dict[int, tuple[float, np.ndarray]]:
-        """Per region: geodesic distance and cell centre of its closest allowed frontier cell."""
+                            pose: np.ndarray, tight: bool = False
+                            ) -> dict[int, tuple[float, np.ndarray]]:
+        """Per region: geodesic distance and cell centre of its closest allowed frontier cell
+        (on the costmap with ``footprints``; with ``tight``, the recovery's smaller inflation)."""
         if len(cells_rc) == 0:
             return {}
-        distance = self.distance_from_robot_m(belief, footprints, pose)
+        distance = self.distance_from_robot_m(belief, footprints, pose, tight)
         d = distance[cells_rc[:, 0], cells_rc[:, 1]]
         xy = self.grid.cell_to_world(cells_rc)
         ok = np.isfinite(d) & (cell_region > 0)

@@ -92,23 +92,28 @@ class NearestFrontierPlanner(GoalPlanner):
         """The next waypoint ``(x, y)`` in metres, or ``None`` when no frontier is reachable.
 
         Reachability is judged on the navigator's costmap with the detected furniture footprints
-        and, when that leaves no frontier, without them (the navigator's recovery).
+        and, when that leaves no frontier, on the costmaps the navigator falls back to
+        (:meth:`costmaps`).
         """
         self._blacklist.update(belief, nav_failed)
         # Frontiers of the belief as the planner sees it: slivers between beams are not frontiers.
         planning_belief = fill_unknown_gaps(belief, self.navigation.unknown_gap_cells)
         clusters = frontier_clusters(planning_belief, self.grid,
                                      min_size_cells=self.config.min_frontier_cells)
-        goal = self._best_frontier(clusters, belief, semantic > 0, pose)
-        if goal is None and semantic.any():
-            goal = self._best_frontier(clusters, belief, None, pose)
+        goal = None
+        for footprints, tight in self.costmaps(semantic):
+            goal = self._best_frontier(clusters, belief, footprints, pose, tight)
+            if goal is not None:
+                break
         self._blacklist.last_goal = goal
         return goal
 
     def _best_frontier(self, clusters: list[FrontierCluster], belief: np.ndarray,
-                       footprints: np.ndarray | None, pose: np.ndarray) -> np.ndarray | None:
-        """The cheapest allowed frontier cell reachable on the costmap with ``footprints``."""
-        distance = self.distance_from_robot_m(belief, footprints, pose)
+                       footprints: np.ndarray | None, pose: np.ndarray,
+                       tight: bool = False) -> np.ndarray | None:
+        """The cheapest allowed frontier cell reachable on the costmap with ``footprints``
+        (with ``tight``, the recovery's smaller inflation)."""
+        distance = self.distance_from_robot_m(belief, footprints, pose, tight)
         best_cost, best_goal = np.inf, None
         cfg = self.config
         for cluster in clusters:

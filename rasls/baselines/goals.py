@@ -67,14 +67,28 @@ class GoalPlanner:
         raise NotImplementedError
 
     def distance_from_robot_m(self, belief: np.ndarray, footprints: np.ndarray | None,
-                              pose: np.ndarray) -> np.ndarray:
+                              pose: np.ndarray, tight: bool = False) -> np.ndarray:
         """Geodesic distance (metres, ``inf`` where unreachable) of every cell from the robot
-        on the navigator's costmap: the belief inflated for the robot, plus ``footprints``
-        (bool ``[H, W]`` detected furniture) as obstacles when given."""
+        on the navigator's costmap: the belief inflated for the robot (with ``tight``, by the
+        recovery's smaller margin), plus ``footprints`` (bool ``[H, W]`` detected furniture) as
+        obstacles when given."""
         blocked = inflate_for(belief, self.grid, self.robot, self.navigation,
-                              extra_obstacles=footprints)
+                              extra_obstacles=footprints, tight=tight)
         return geodesic_distance_m(~blocked, self.grid, pose[:2],
                                    self.navigation.start_snap_radius_m)
+
+    def costmaps(self, semantic: np.ndarray) -> list[tuple[np.ndarray | None, bool]]:
+        """The costmaps to judge goals on, in the navigator's fallback order
+        (:data:`rasls.navigation.navigator.COSTMAP_LADDER`): ``(footprints, tight)`` with the
+        detected footprints (when there are any), on the lidar's obstacles alone, then with the
+        recovery's tighter margin (when it is smaller)."""
+        levels: list[tuple[np.ndarray | None, bool]] = []
+        if semantic.any():
+            levels.append((semantic > 0, False))
+        levels.append((None, False))
+        if self.navigation.recovery_inflation_margin_m < self.navigation.inflation_margin_m:
+            levels.append((None, True))
+        return levels
 
     def choose_goal(self, belief: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
                     nav_failed: bool = False) -> np.ndarray | None:

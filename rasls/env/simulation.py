@@ -211,13 +211,13 @@ class OfficeSimulation:
         """The trinary belief map (``uint8`` H x W of UNKNOWN / FREE / OCCUPIED)."""
         return self.slam.belief()
 
-    def blocked(self, use_detections: bool = True) -> np.ndarray:
+    def blocked(self, use_detections: bool = True, tight: bool = False) -> np.ndarray:
         """Cells the navigator must avoid: the belief's obstacles and (with ``use_detections``)
-        the detected furniture footprints, inflated by the robot radius and margin; unknown cells
-        unless configured otherwise."""
+        the detected furniture footprints, inflated by the robot radius and margin (with
+        ``tight``, the recovery's smaller margin); unknown cells unless configured otherwise."""
         footprints = self.semantic.bits > 0 if use_detections else None
         return inflate_for(self.belief(), self.grid, self.config.robot, self.config.navigation,
-                           extra_obstacles=footprints)
+                           extra_obstacles=footprints, tight=tight)
 
     def coverage(self, belief: np.ndarray | None = None) -> float:
         """Known-free explorable cells over the explorable cells (:attr:`explorable`): the

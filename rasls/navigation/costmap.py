@@ -100,10 +100,13 @@ def inflate_for(
     robot: RobotConfig,
     navigation: NavigationConfig,
     extra_obstacles: np.ndarray | None = None,
+    tight: bool = False,
 ) -> np.ndarray:
-    """:func:`inflate` with the radius, margin and unknown policy taken from the configs."""
-    return inflate(belief, grid, robot.radius_m, navigation.inflation_margin_m,
-                   navigation.unknown_is_free, extra_obstacles, navigation.unknown_gap_cells)
+    """:func:`inflate` with the radius, margin and unknown policy taken from the configs; with
+    ``tight``, the recovery's smaller margin (``navigation.recovery_inflation_margin_m``)."""
+    margin_m = navigation.recovery_inflation_margin_m if tight else navigation.inflation_margin_m
+    return inflate(belief, grid, robot.radius_m, margin_m, navigation.unknown_is_free,
+                   extra_obstacles, navigation.unknown_gap_cells)
 
 
 def clearance_m(

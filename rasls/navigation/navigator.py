@@ -20,7 +20,7 @@ from rasls.navigation.planner import (
 )
 
 _RECOVERABLE = (REASON_UNREACHABLE, REASON_GOAL_BLOCKED, REASON_START_BLOCKED)
-"""Planning failures that a plan without the detected footprints may overcome."""
+"""Planning failures that a plan on a less crowded costmap may overcome."""
 _PATH_CHECK_STEP_CELLS = 0.5
 """Spacing, in cells, of the points at which the rest of a path is checked against the map."""
 
@@ -55,9 +55,26 @@ class MobileBase(Protocol):
     @property
     def true_pose(self) -> np.ndarray: ...
 
-    def blocked(self, use_detections: bool = True) -> np.ndarray: ...
+    def blocked(self, use_detections: bool = True, tight: bool = False) -> np.ndarray: ...
 
     def tick(self, linear_mps: float, angular_radps: float) -> bool: ...
+
+
+@dataclass(frozen=True)
+class Costmap:
+    """Which obstacles a plan avoids: with the camera's footprints or the lidar's alone, and
+    with the full inflation margin or the recovery's tighter one."""
+
+    use_detections: bool
+    tight: bool
+
+    def of(self, base: MobileBase) -> np.ndarray:
+        """The blocked cells of ``base`` on this costmap."""
+        return base.blocked(self.use_detections, self.tight)
+
+
+COSTMAP_LADDER = (Costmap(True, False), Costmap(False, False), Costmap(False, True))
+"""The costmaps a navigation plans on, in the order it falls back when a plan fails."""
 
 
 @dataclass
@@ -136,7 +153,9 @@ class Navigator:
     plan exists (unreachable goal, goal in an obstacle or outside the map), or after ``timeout_s``.
     When the goal is unreachable only because of detected furniture footprints (they close the
     way, cover the goal or the robot), the plan falls back to the lidar's obstacles alone for the
-    rest of that navigation, at the first plan or at a replan (footprints seen while driving).
+    rest of that navigation, at the first plan or at a replan (footprints seen while driving);
+    when it is unreachable on those too, to the lidar's obstacles inflated with the recovery's
+    tighter margin (``recovery_inflation_margin_m``; :data:`COSTMAP_LADDER`).
     """
 
     def __init__(self, robot: RobotConfig, config: NavigationConfig) -> None:
@@ -153,20 +172,26 @@ class Navigator:
                          shortcut_keeps_clearance=cfg.shortcut_keeps_clearance,
                          shortcut_slack_cells=cfg.shortcut_slack_cells)
 
+    def _ladder(self) -> tuple[Costmap, ...]:
+        """The costmaps to fall back through; the tight one only where its margin is smaller."""
+        if self.config.recovery_inflation_margin_m < self.config.inflation_margin_m:
+            return COSTMAP_LADDER
+        return COSTMAP_LADDER[:-1]
+
     def _plan_with_recovery(self, base: MobileBase, goal_xy: np.ndarray, blocked: np.ndarray,
-                            use_detections: bool) -> tuple[PlanResult, bool]:
-        """Plan on ``blocked`` (the belief, with the camera's footprints while
-        ``use_detections``); when a plan with footprints fails in a recoverable way, plan again
-        on the lidar's obstacles alone. Returns the plan and whether the footprints still count
-        for the rest of the navigation."""
+                            level: int) -> tuple[PlanResult, int]:
+        """Plan on ``blocked`` (the costmap of ladder rung ``level``); while the plan fails in a
+        recoverable way, plan again on the next rung, as a costmap clearing would: the camera's
+        footprints may close a passage the lidar sees open, or cover the goal or the robot
+        itself (a footprint estimated too large, or the robot between a table's legs), and the
+        full inflation margin may close the way out of a tight spot the robot drove into.
+        Returns the plan and the rung it was made on, which the rest of the navigation keeps."""
+        ladder = self._ladder()
         plan = self._plan(blocked, base, goal_xy)
-        if plan.ok or not use_detections or plan.reason not in _RECOVERABLE:
-            return plan, use_detections
-        # Recovery, as a costmap clearing would: the camera's footprints may close a passage the
-        # lidar sees open, or cover the goal or the robot itself (a footprint estimated too
-        # large, or the robot between a table's legs); this navigation then plans on the lidar's
-        # obstacles alone.
-        return self._plan(base.blocked(use_detections=False), base, goal_xy), False
+        while not plan.ok and plan.reason in _RECOVERABLE and level + 1 < len(ladder):
+            level += 1
+            plan = self._plan(ladder[level].of(base), base, goal_xy)
+        return plan, level
 
     def navigate(self, base: MobileBase, goal_xy: np.ndarray) -> NavigationResult:
         """Drive ``base`` to ``goal_xy`` (metres); see the class docstring for how it ends."""
@@ -183,7 +208,8 @@ class Navigator:
                                     base.time_s - start_time, plan_xy, replans,
                                     np.array(estimates))
 
-        plan, use_detections = self._plan_with_recovery(base, goal_xy, base.blocked(), True)
+        ladder = self._ladder()
+        plan, level = self._plan_with_recovery(base, goal_xy, ladder[0].of(base), 0)
         if not plan.ok:
             return finish(NavigationStatus.from_plan_reason(plan.reason), np.zeros((0, 2)), 0)
         self.follower.set_path(plan.path_xy)
@@ -199,11 +225,10 @@ class Navigator:
                 return finish(NavigationStatus.COLLISION, plan.path_xy, replans)
             due = base.time_s - last_plan_s >= cfg.replan_period_s
             if due:
-                blocked = base.blocked(use_detections)
+                blocked = ladder[level].of(base)
                 if _path_blocked(self.follower.remaining_path(), blocked, base.grid,
                                  skip_m=self.robot.radius_m):
-                    plan, use_detections = self._plan_with_recovery(base, goal_xy, blocked,
-                                                                    use_detections)
+                    plan, level = self._plan_with_recovery(base, goal_xy, blocked, level)
                     replans += 1
                     if not plan.ok:
                         return finish(NavigationStatus.from_plan_reason(plan.reason),
