@@ -15,6 +15,7 @@ from rasls.mapping.cells import FREE
 from rasls.mapping.grid import GridGeometry
 from rasls.navigation.costmap import inflate_for
 from rasls.navigation.distance import geodesic_distance_m
+from rasls.navigation.navigator import costmap_ladder
 
 
 class GoalBlacklist:
@@ -79,16 +80,12 @@ class GoalPlanner:
 
     def costmaps(self, semantic: np.ndarray) -> list[tuple[np.ndarray | None, bool]]:
         """The costmaps to judge goals on, in the navigator's fallback order
-        (:data:`rasls.navigation.navigator.COSTMAP_LADDER`): ``(footprints, tight)`` with the
-        detected footprints (when there are any), on the lidar's obstacles alone, then with the
-        recovery's tighter margin (when it is smaller)."""
-        levels: list[tuple[np.ndarray | None, bool]] = []
-        if semantic.any():
-            levels.append((semantic > 0, False))
-        levels.append((None, False))
-        if self.navigation.recovery_inflation_margin_m < self.navigation.inflation_margin_m:
-            levels.append((None, True))
-        return levels
+        (:func:`rasls.navigation.navigator.costmap_ladder`), as ``(footprints, tight)``; the
+        rung with footprints only when there are any."""
+        footprints = semantic > 0
+        return [(footprints if rung.use_detections else None, rung.tight)
+                for rung in costmap_ladder(self.navigation)
+                if footprints.any() or not rung.use_detections]
 
     def choose_goal(self, belief: np.ndarray, semantic: np.ndarray, pose: np.ndarray,
                     nav_failed: bool = False) -> np.ndarray | None:

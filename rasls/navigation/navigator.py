@@ -77,6 +77,14 @@ COSTMAP_LADDER = (Costmap(True, False), Costmap(False, False), Costmap(False, Tr
 """The costmaps a navigation plans on, in the order it falls back when a plan fails."""
 
 
+def costmap_ladder(config: NavigationConfig) -> tuple[Costmap, ...]:
+    """The rungs of :data:`COSTMAP_LADDER` that ``config`` uses: the tight one only where the
+    recovery's margin is smaller than the full one."""
+    if config.recovery_inflation_margin_m < config.inflation_margin_m:
+        return COSTMAP_LADDER
+    return COSTMAP_LADDER[:-1]
+
+
 @dataclass
 class NavigationResult:
     """The outcome of one navigation to a waypoint.
@@ -172,12 +180,6 @@ class Navigator:
                          shortcut_keeps_clearance=cfg.shortcut_keeps_clearance,
                          shortcut_slack_cells=cfg.shortcut_slack_cells)
 
-    def _ladder(self) -> tuple[Costmap, ...]:
-        """The costmaps to fall back through; the tight one only where its margin is smaller."""
-        if self.config.recovery_inflation_margin_m < self.config.inflation_margin_m:
-            return COSTMAP_LADDER
-        return COSTMAP_LADDER[:-1]
-
     def _plan_with_recovery(self, base: MobileBase, goal_xy: np.ndarray, blocked: np.ndarray,
                             level: int) -> tuple[PlanResult, int]:
         """Plan on ``blocked`` (the costmap of ladder rung ``level``); while the plan fails in a
@@ -186,7 +188,7 @@ class Navigator:
         itself (a footprint estimated too large, or the robot between a table's legs), and the
         full inflation margin may close the way out of a tight spot the robot drove into.
         Returns the plan and the rung it was made on, which the rest of the navigation keeps."""
-        ladder = self._ladder()
+        ladder = costmap_ladder(self.config)
         plan = self._plan(blocked, base, goal_xy)
         while not plan.ok and plan.reason in _RECOVERABLE and level + 1 < len(ladder):
             level += 1
@@ -208,7 +210,7 @@ class Navigator:
                                     base.time_s - start_time, plan_xy, replans,
                                     np.array(estimates))
 
-        ladder = self._ladder()
+        ladder = costmap_ladder(self.config)
         plan, level = self._plan_with_recovery(base, goal_xy, ladder[0].of(base), 0)
         if not plan.ok:
             return finish(NavigationStatus.from_plan_reason(plan.reason), np.zeros((0, 2)), 0)
