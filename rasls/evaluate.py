@@ -40,7 +40,11 @@ episode, mean coverage after each decision step, planning milliseconds per decis
 confidence intervals ``ci95`` over the policies and episodes (:mod:`rasls.evaluation.intervals`)
 and each policy's own figures), ``table.md`` (the layout of the paper's Table I, with the
 intervals of the mean time and the success rate),
-``coverage.png`` (mean coverage per decision step with a one-standard-deviation band: Fig. 5),
+``paired.md`` and ``paired.json`` (when ``frontier`` ran beside another method: every other
+method against it episode by episode, the differences in time and success with their 95 %
+intervals, :mod:`rasls.evaluation.paired`; ``python -m rasls.paired`` makes the same table over
+several evaluations), ``coverage.png`` (mean coverage per decision step with a
+one-standard-deviation band: Fig. 5),
 one trajectory plot per method (``trajectory_<method>.png``: its first successful episode on the
 first scene, or its first episode there when none succeeded, as Fig. 6; every episode of that
 scene is drawn in ``trajectories/``) and ``run.json`` (what was evaluated).
@@ -175,7 +179,7 @@ def main(args: EvaluateArgs) -> int:
 
     from rasls.env.simulation import map_grid_for
     from rasls.evaluation.methods import resolve_checkpoints
-    from rasls.evaluation.runner import EpisodeFailed, evaluate
+    from rasls.evaluation.runner import PAIRED_REFERENCE, EpisodeFailed, evaluate
     from rasls.evaluation.summary import table_markdown
     from rasls.scene.occupancy_image import IMAGE_SUFFIXES
     from rasls.scene.resolve import resolve_scenes
@@ -212,7 +216,10 @@ def main(args: EvaluateArgs) -> int:
         print(f"{method}: success {100 * s['success_rate']:.1f}% over {s['episodes']} episodes, "
               f"mean final coverage {s['final_coverage_mean']:.3f}, "
               f"{s['planning_ms_per_decision']:.1f} ms planning per decision")
-    print(f"wrote {out}/episodes.csv, summary.json, table.md, coverage.png, trajectory_*.png, "
+    paired = ("paired.md, paired.json, " if PAIRED_REFERENCE in summary and len(summary) > 1
+              else "")
+    print(f"wrote {out}/episodes.csv, summary.json, table.md, {paired}coverage.png, "
+          f"trajectory_*.png, "
           f"{'animation_*.gif, ' if args.animations else ''}run.json")
     return 0
 

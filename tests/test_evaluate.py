@@ -74,6 +74,7 @@ def test_command_line_writes_every_output(tmp_path):
     for name in ("episodes.csv", "summary.json", "table.md", "coverage.png",
                  "trajectory_frontier.png"):
         assert (out / name).stat().st_size > 0
+    assert not (out / "paired.md").exists()  # frontier alone: nothing to pair it with
     rows_so_far = list(csv.DictReader((out / "episodes.csv").open()))
     with Image.open(out / "animation_frontier.gif") as gif:  # the Fig. 6 episode, animated
         assert gif.n_frames == int(rows_so_far[0]["decision_steps"]) + 1
@@ -428,6 +429,12 @@ def test_every_seeds_policy_is_evaluated_and_pooled(tmp_path):
                                                           str(seeds / "rasls_seed2.pt")]}
     table = (out / "table.md").read_text()
     assert "| Policies | Episodes |" in table and table.splitlines()[-1].endswith("| 2 | 4 |")
+    # Every policy's episodes paired with frontier's runs of the same seeded episodes.
+    paired = json.loads((out / "paired.json").read_text())
+    assert paired["reference"] == "frontier" and list(paired["methods"]) == ["rasls"]
+    assert paired["methods"]["rasls"]["paired_episodes"] == 4
+    assert list(paired["methods"]["rasls"]["per_policy"]) == ["seed0", "seed2"]
+    assert (out / "paired.md").read_text().count("| rasls") == 3  # pooled, then each seed
 
 
 def test_a_folder_without_the_methods_policy_names_both_file_patterns(tmp_path):

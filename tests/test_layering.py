@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIRS = {"rasls": ROOT / "rasls", "rasls.transforms": ROOT / "transforms",
                 "rasls.losses": ROOT / "losses"}
 COMMAND_MODULES = frozenset({"rasls.structured", "rasls.evaluate", "rasls.bench", "rasls.scenes",
-                             "rasls.report", "rasls.render", "rasls.train",
+                             "rasls.report", "rasls.render", "rasls.train", "rasls.paired",
                              "rasls.training.compare", "rasls.training.ray_sweep"})
 """The command-line modules: the only ones that may raise the command line's ``UsageError``."""
 

@@ -147,7 +147,7 @@ def test_a_command_prints_help_and_exits_2_on_a_refused_word(capsys) -> None:
 
 
 @pytest.mark.parametrize("module", ["rasls.evaluate", "rasls.bench", "rasls.report",
-                                    "rasls.training.compare"])
+                                    "rasls.paired", "rasls.training.compare"])
 def test_every_command_lists_its_keys_and_refuses_an_unknown_one_with_2(module, capsys) -> None:
     import importlib
 

@@ -67,6 +67,38 @@ class EpisodeRecord:
         row = {k: getattr(self, k) for k in self.CSV_FIELDS}
         return {k: round(v, CSV_DECIMALS) if isinstance(v, float) else v for k, v in row.items()}
 
+    @classmethod
+    def from_csv_row(cls, row: dict[str, str], where: str) -> EpisodeRecord:
+        """The record of one ``episodes.csv`` row (without the per-step coverage and the
+        trajectory, which the file does not keep).
+
+        Raises:
+            ValueError: a column is missing or a value is not of its column's type, naming
+                ``where`` (the file and line) and the column.
+        """
+        values: dict[str, object] = {}
+        for name in cls.CSV_FIELDS:
+            text = row.get(name)
+            if text is None:
+                raise ValueError(f"{where}: no '{name}' column (episodes.csv of rasls.evaluate "
+                                 f"has {', '.join(cls.CSV_FIELDS)})")
+            kind = cls.__dataclass_fields__[name].type
+            try:
+                if kind == "bool":
+                    if text not in ("True", "False"):
+                        raise ValueError(text)
+                    values[name] = text == "True"
+                elif kind == "int":
+                    values[name] = int(text)
+                elif kind == "float":
+                    values[name] = float(text)
+                else:
+                    values[name] = text
+            except ValueError:
+                raise ValueError(f"{where}: column '{name}' must be of type {kind}, got "
+                                 f"{text!r}") from None
+        return cls(**values)  # type: ignore[arg-type]
+
 
 def bare_env(env: EnvBase) -> RASLSEnv:
     """The waypoint environment under ``env`` (``env`` itself when it has no transforms)."""

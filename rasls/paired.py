@@ -1,0 +1,65 @@
+"""``python -m rasls.paired runs=[<evaluation>,...] [reference=frontier] [out=<dir>]``: every
+method against a reference method, episode by episode, over one or several evaluations.
+
+``runs`` are output folders of :mod:`rasls.evaluate` (or their ``episodes.csv`` files) that ran
+the same scenes with the same seeds and settings: for instance one with the baselines and the
+first policies, and another with a policy trained later. Their episodes are joined (an episode
+that two of them hold must agree, and is counted once), and each method other than
+``reference`` is compared with it on the episodes both ran (:mod:`rasls.evaluation.paired`):
+success and mean time with their 95 % intervals over policies and episodes, and the paired
+differences in time and success with theirs. Prints the table; with ``out``, also writes
+``paired.md`` and ``paired.json`` there.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rasls.config import require
+from rasls.structured import EXIT_USAGE, command
+
+
+@dataclass
+class PairedArgs:
+    """The keys of ``python -m rasls.paired``."""
+
+    runs: list[str] = field(default_factory=list)
+    """Evaluation folders of rasls.evaluate (or their episodes.csv files) to join."""
+    reference: str = "frontier"
+    """The method every other one is compared with."""
+    out: str = ""
+    """Folder for paired.md and paired.json (empty: print only)."""
+
+    def __post_init__(self) -> None:
+        require(len(self.runs) > 0, "PairedArgs", "runs",
+                "must name at least one evaluation folder, as runs=[<dir>,...]", self.runs)
+
+
+@command(PairedArgs, "rasls.paired", __doc__)
+def main(args: PairedArgs) -> int:
+    from rasls.evaluation.paired import join_episodes, paired_comparison, paired_markdown
+
+    try:
+        records = join_episodes(args.runs)
+        comparison = paired_comparison(records, args.reference)
+    except ValueError as err:
+        print(f"rasls.paired: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    table = paired_markdown(comparison, args.reference)
+    print(table, end="")
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "paired.md").write_text(table)
+        (out / "paired.json").write_text(json.dumps(
+            {"reference": args.reference, "runs": args.runs, "methods": comparison},
+            indent=2) + "\n")
+        print(f"wrote {out / 'paired.md'}, {out / 'paired.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
