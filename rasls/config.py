@@ -897,6 +897,13 @@ class ChainConfig:
     valid (a visited node sees no frontier, so a decision that targets one reveals nothing where
     it ends; see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`). The paper has no
     such mask; without it a policy can spend its decisions between two visited nodes."""
+    budget_feature: bool = False
+    """Give the policy the share of the episode's decision budget still left
+    (``episode.max_decision_steps``) as a node feature, the same on every active node
+    (:class:`~rasls.transforms.DecisionBudgetFeature`). The budget is part of the task (the
+    comparison allows 32 decisions), and without it in the state a policy cannot tell an early
+    decision from the last one; the paper's policy does not see it. A policy trained with it
+    reads the budget it was trained with, so train it on the evaluation's budget."""
     utility_scale: float = 100.0
     """Frontier cells that make a node's utility feature 1."""
     visited_radius_m: float = 0.5

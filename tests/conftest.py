@@ -158,21 +158,23 @@ class GrowingMapEnv(StubEnv):
 
 def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8,
                 far_order: str | None = "mixed", world: dict | None = None,
-                path_feature: bool | None = None) -> Path:
+                path_feature: bool | None = None, budget_feature: bool = False) -> Path:
     """An untrained ``<name>.pt`` policy file in ``folder`` on the standard chain (the default
     decision slots, or the paper's with ``far_slots=0``; ``far_order=None`` leaves the order
     out, as files written before it was a setting do, and so does ``path_feature=None`` the
-    path feature; ``world`` is the training world it records, by default pose-graph SLAM
-    only)."""
+    path feature; ``budget_feature`` adds the decisions-left column; ``world`` is the training
+    world it records, by default pose-graph SLAM only)."""
     from rasls.models import make_actor, model_config, save_policy
 
-    features = (5 if semantics else 4) + bool(path_feature)
+    features = (5 if semantics else 4) + bool(path_feature) + budget_feature
     folder.mkdir(parents=True, exist_ok=True)
     chain = {"semantics": semantics, "far_slots": far_slots}
     if far_order is not None:
         chain["far_order"] = far_order
     if path_feature is not None:
         chain["path_feature"] = path_feature
+    if budget_feature:
+        chain["budget_feature"] = True
     return save_policy(folder / f"{name}.pt", make_actor(model_config("cpu"), features, 20),
                        model_config("cpu"), features, 20,
                        chain,

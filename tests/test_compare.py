@@ -25,9 +25,10 @@ def test_saved_policy_gives_the_same_greedy_actions(tmp_path):
         assert torch.equal(loaded(td.clone())["action"], actor(td.clone())["action"])
     # A chain without far_slots predates the far decision slots: the paper's nearest slots;
     # one without far_order predates the per-metre order, one without path_feature the feature,
-    # one without mask_visited_slots the mask.
+    # one without mask_visited_slots the mask, one without budget_feature the budget.
     assert meta["chain"] == {"semantics": True, "far_slots": 0, "far_order": "utility",
-                             "path_feature": False, "mask_visited_slots": False}
+                             "path_feature": False, "mask_visited_slots": False,
+                             "budget_feature": False}
     assert meta["k"] == 20
 
 

@@ -395,6 +395,34 @@ def test_a_policy_trained_in_another_world_is_run_with_a_warning_naming_what_dif
     assert "camera" not in message and "robot" not in message
 
 
+def test_a_policy_that_sees_the_budget_runs_and_is_warned_under_another_budget(tmp_path):
+    import warnings
+
+    from rasls.evaluation.methods import resolve_checkpoints
+
+    trained_on_64 = tiny_policy(tmp_path / "b64", "rasls", semantics=True, budget_feature=True)
+    from rasls.evaluate import evaluation_world
+
+    world = evaluation_world()  # 32 decisions
+    with pytest.warns(UserWarning, match="64-decision budget it was trained with; this "
+                                         "evaluation allows 32"):
+        resolve_checkpoints(["rasls"], str(trained_on_64), "any", world)
+    trained_on_32 = tiny_policy(tmp_path / "b32", "rasls", semantics=True, budget_feature=True,
+                                world={"slam": {"backend": "pose_graph"},
+                                       "episode": {"max_decision_steps": 32}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        resolve_checkpoints(["rasls"], str(trained_on_32), "any", world)
+    out = tmp_path / "eval"
+    with pytest.warns(UserWarning, match="this evaluation allows 2, so the feature starts at 1"):
+        assert main([f"scenes={_smallest_val_scene().source}", "methods=[rasls]",
+                     f"checkpoint={trained_on_32}", "slots=any", "episodes=1",
+                     "world.episode.max_decision_steps=2", "world.slam.backend=oracle",
+                     "animations=false", f"out={out}"]) == 0
+    (row,) = csv.DictReader((out / "episodes.csv").open())
+    assert int(row["decision_steps"]) >= 1
+
+
 def test_a_policy_of_the_earlier_far_target_order_is_refused_naming_both(tmp_path):
     from rasls.evaluation.methods import MethodError, resolve_checkpoints
 

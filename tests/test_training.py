@@ -519,6 +519,17 @@ def test_the_saved_policy_is_the_learners_actor(tiny_run):
         assert torch.equal(value, state["network.actor." + ".".join(key[3:])]), key
 
 
+def test_a_policy_trained_with_the_budget_feature_records_it(tmp_path):
+    from rasls.models import load_policy
+    from rasls.train import run
+
+    run(composed([*TINY, "env.chain.budget_feature=true"]), tmp_path / "run")
+    _, meta = load_policy(tmp_path / "run" / "policy.pt")
+    assert meta["chain"]["budget_feature"] is True
+    assert meta["num_features"] == 6  # four graph columns, the semantic code, the budget
+    assert meta["world"]["episode"]["max_decision_steps"] == 4  # the budget it counts down
+
+
 @pytest.fixture(scope="module")
 def resumed_run(tiny_run, tmp_path_factory):
     """The tiny run as if killed after its first checkpoint (``latest`` names the 8-frame one,

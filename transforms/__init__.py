@@ -6,6 +6,7 @@ layer (``"semantic"``, per-cell class bits). Reward terms write ``("reward_terms
 add into ``"reward"``; put :class:`~torchrl.envs.RewardSum` last.
 """
 
+from .budget import DecisionBudgetFeature
 from .diffmap import DifferentialMapReward, filter_new_area
 from .graph import GraphAugmentation
 from .layout import DEFAULT_LAYOUT_PRIOR, LayoutMatchReward, layout_match_count
@@ -24,6 +25,7 @@ __all__ = [
     "DEFAULT_LAYOUT_PRIOR",
     "DEFAULT_PRIMES",
     "CollisionPenalty",
+    "DecisionBudgetFeature",
     "DifferentialMapReward",
     "FinishBonus",
     "FrontierCountReward",

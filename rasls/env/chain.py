@@ -1,13 +1,15 @@
 """The standard RASLS transform chain on the waypoint environment, configured by one dataclass.
 
-    GraphAugmentation -> SemanticPrimeEncoding -> CatTensors(node_features) -> ClearReward
+    GraphAugmentation -> SemanticPrimeEncoding [-> DecisionBudgetFeature]
+    -> CatTensors(node_features) -> ClearReward
     -> DifferentialMapReward -> LayoutMatchReward -> TravelPenalty [-> TimePenalty]
     -> CollisionPenalty
     [-> FrontierCountReward] [-> FinishBonus] -> ActionMask -> RewardSum
 
 Each transform writes its own keys; ``CatTensors`` assembles the policy's ``node_features`` from
-the graph's four columns (five with the path feature) and, with semantics, the semantic column
-(``[N, 5]`` by default; ``[N, 4]`` without semantics).
+the graph's four columns (five with the path feature), with semantics the semantic column, and
+with the budget feature the share of the decision budget left (``[N, 5]`` by default; ``[N, 4]``
+without semantics).
 
 An ablation switches a part off or zeroes its weight in :class:`~rasls.config.ChainConfig`
 (defined with the world's configuration, importable from here too); no code changes.
@@ -29,6 +31,7 @@ from rasls.env.waypoint_env import RASLSEnv
 from rasls.mapping.grid import GridGeometry
 from rasls.transforms import (
     CollisionPenalty,
+    DecisionBudgetFeature,
     DifferentialMapReward,
     FinishBonus,
     FrontierCountReward,
@@ -48,10 +51,13 @@ TRAVEL_KEYS = {"episode": EPISODE_TRAVEL_KEY, "step": STEP_TRAVEL_KEY}
 
 SEMANTIC_FEATURES = 1
 """Columns the semantic code adds to ``node_features`` (:class:`SemanticPrimeEncoding`)."""
+BUDGET_FEATURES = 1
+"""Columns the budget feature adds to ``node_features`` (:class:`DecisionBudgetFeature`)."""
 
 
 SLOT_DESIGN_KEYS = ("lattice_rows", "lattice_cols", "neighbours", "far_slots", "far_separation_m",
-                    "far_order", "path_feature", "path_scale_m", "mask_visited_slots")
+                    "far_order", "path_feature", "path_scale_m", "mask_visited_slots",
+                    "budget_feature")
 """The :class:`~rasls.config.ChainConfig` fields that fix what a policy observes of the graph
 and what its actions mean: a policy acts only on the design it was trained with."""
 
@@ -86,7 +92,7 @@ def named_slot_design(name: str) -> dict[str, Any]:
 def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
     """The :data:`SLOT_DESIGN_KEYS` of a chain mapping, defaults filled in, the far targets'
     separation and order left out where there are none, the path feature's keys where it is
-    off, and ``mask_visited_slots`` where it is off.
+    off, and ``mask_visited_slots`` and ``budget_feature`` where they are off.
 
     Example:
         >>> slot_design({"far_slots": 0, "semantics": False})
@@ -98,8 +104,9 @@ def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
         del design["far_separation_m"], design["far_order"]
     if not design["path_feature"]:
         del design["path_feature"], design["path_scale_m"]
-    if not design["mask_visited_slots"]:
-        del design["mask_visited_slots"]
+    for flag in ("mask_visited_slots", "budget_feature"):
+        if not design[flag]:
+            del design[flag]
     return design
 
 
@@ -120,6 +127,8 @@ def describe_slot_design(design: Mapping[str, Any]) -> str:
               if design.get("path_feature") else "")
     if design.get("mask_visited_slots"):
         extras += ", visited nodes' slots masked"
+    if design.get("budget_feature"):
+        extras += ", the decision budget left as a node feature"
     if not far:
         return f"{lattice}, {k} slots: the {k} nearest neighbours{extras}"
     order = FAR_ORDER_WORDS[design["far_order"]]
@@ -156,16 +165,18 @@ def viewpoint_graph(world: WorldConfig, chain: ChainConfig,
 def node_feature_count(chain: ChainConfig) -> int:
     """The width of the ``node_features`` the chain gives the policy: the graph's columns
     (:func:`~rasls.transforms.viewpoint_graph.node_feature_names`: four, five with
-    ``path_feature``) and, with semantics, the semantic code's.
+    ``path_feature``), with semantics the semantic code's, and with ``budget_feature`` the
+    budget's.
 
     Example:
         >>> node_feature_count(ChainConfig()), node_feature_count(ChainConfig(semantics=False))
         (5, 4)
-        >>> node_feature_count(ChainConfig(path_feature=True))
-        6
+        >>> node_feature_count(ChainConfig(path_feature=True, budget_feature=True))
+        7
     """
     return (len(node_feature_names(chain.path_feature))
-            + (SEMANTIC_FEATURES if chain.semantics else 0))
+            + (SEMANTIC_FEATURES if chain.semantics else 0)
+            + (BUDGET_FEATURES if chain.budget_feature else 0))
 
 
 def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:
@@ -178,6 +189,9 @@ def standard_transforms(env: RASLSEnv, chain: ChainConfig) -> Compose:
         parts.append(SemanticPrimeEncoding((grid.origin_x_m, grid.origin_y_m), grid.resolution_m,
                                            cell_m, normalization=chain.semantic_normalization))
         features.append(K.NODE_SEMANTIC_FEATURE)
+    if chain.budget_feature:
+        parts.append(DecisionBudgetFeature(env.world_config.episode.max_decision_steps))
+        features.append(K.NODE_BUDGET_FEATURE)
     parts.append(CatTensors(in_keys=features, out_key=K.NODE_FEATURES, del_keys=False,
                             sort=False))
     parts.append(ClearReward())

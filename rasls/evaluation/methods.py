@@ -38,7 +38,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from rasls.config import WorldConfig, from_mapping
+from rasls.config import EpisodeConfig, WorldConfig, from_mapping
 from rasls.env.waypoint_env import RASLSEnv
 from rasls.evaluation.episodes import Planner
 from rasls.scene.model import Scene
@@ -233,6 +233,7 @@ def resolve_checkpoints(methods: Sequence[str], checkpoint: str,
                     raise MethodError(f"method {name!r}: {err}") from err
                 check_slot_design(name, path, meta["chain"], slots)
                 _warn_about_world(name, path, meta["world"], world or WorldConfig())
+                _warn_about_budget(name, path, meta, world or WorldConfig())
     return [Method(m, path, label) for m in methods
             for label, path in files.get(m, {"": None}).items()]
 
@@ -287,4 +288,28 @@ def _warn_about_world(name: str, path: Path, trained: Mapping[str, Any],
     if differences:
         warnings.warn(f"method {name!r}: {path} was trained in another world than this "
                       f"evaluation's, which every method runs in: {'; '.join(differences)}",
+                      stacklevel=3)
+
+
+def trained_budget_steps(trained: Mapping[str, Any]) -> int:
+    """The decision budget of a policy's training world (its file's ``world``; the default
+    episode's where the file does not record one)."""
+    episode = trained.get("episode", {})
+    default = EpisodeConfig().max_decision_steps
+    return int(episode.get("max_decision_steps", default)) if isinstance(episode, Mapping) \
+        else default
+
+
+def _warn_about_budget(name: str, path: Path, meta: Mapping[str, Any],
+                       world: WorldConfig) -> None:
+    """A policy that observes the decisions left reads them as a share of its training budget;
+    under another budget the same share means another number of decisions."""
+    if not meta["chain"].get("budget_feature"):
+        return
+    trained = trained_budget_steps(meta["world"])
+    here = world.episode.max_decision_steps
+    if trained != here:
+        warnings.warn(f"method {name!r}: {path} sees the decisions left as a share of the "
+                      f"{trained}-decision budget it was trained with; this evaluation allows "
+                      f"{here}, so the feature starts at 1 with {here} decisions left",
                       stacklevel=3)

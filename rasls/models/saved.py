@@ -8,8 +8,8 @@ before ``world`` was recorded load with ``world == {}`` (the defaults: the oracl
 files whose chain does not record ``far_slots`` with ``far_slots = 0``: they were trained before
 the far decision slots existed, on the paper's nearest-neighbour slots; and those that do not
 record ``far_order`` with ``far_order = "utility"``, the only order before it was a setting,
-and those that do not record ``path_feature`` or ``mask_visited_slots`` without that feature or
-mask (:data:`LEGACY_CHAIN`).
+and those that do not record ``path_feature``, ``mask_visited_slots`` or ``budget_feature``
+without that feature or mask (:data:`LEGACY_CHAIN`).
 Training writes one into every run folder (``rasls.train``); it is what users start from.
 
 Everything but the weights is plain data (dicts, lists, strings, numbers), so a file loads with
@@ -31,7 +31,7 @@ from rasls.models.policy import make_actor
 POLICY_FORMAT = "rasls-policy/1"
 
 LEGACY_CHAIN = {"far_slots": 0, "far_order": "utility", "path_feature": False,
-                "mask_visited_slots": False}
+                "mask_visited_slots": False, "budget_feature": False}
 """Chain settings of policy files that predate them (added where the file lacks the key)."""
 
 
