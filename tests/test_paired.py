@@ -103,6 +103,20 @@ def test_evaluations_are_joined_and_a_shared_episode_counted_once(tmp_path):
     assert joined[0] == FRONTIER[0]  # every CSV field read back with its type
 
 
+def test_a_probe_is_compared_under_its_own_name(tmp_path, capsys):
+    seeds = write_csv(tmp_path / "seeds",
+                      [*FRONTIER, record("rasls", "a", 0, 90.0, policy="seed0")])
+    probe = write_csv(tmp_path / "probe", [record("rasls", "a", 0, 70.0)])
+    assert main([f"runs=[{seeds},{probe}@rasls_probe]"]) == 0
+    table = capsys.readouterr().out
+    assert "| rasls | 1 | 1 |" in table and "| rasls_probe | 1 | 1 |" in table
+    assert "| -30.0 (-30.0..-30.0) |" in table  # 70 s against frontier's 100 s
+    both = write_csv(tmp_path / "both", [record("dude", "a", 0, 1.0), record("rasls", "a", 0, 2.0)])
+    with pytest.raises(ValueError, match=r"both: naming its method 'x' needs exactly one method "
+                                         r"other than frontier in it, found \['dude', 'rasls'\]"):
+        join_episodes([both], ["x"])
+
+
 def test_disagreeing_evaluations_are_refused_naming_both_files(tmp_path):
     first = write_csv(tmp_path / "first", FRONTIER)
     other = write_csv(tmp_path / "other", [record("frontier", "a", 0, 101.0)])

@@ -12,7 +12,8 @@ episodes (:mod:`rasls.evaluation.intervals`); and in how many episodes it was fa
 The episodes may come from several evaluations (``episodes.csv`` files): one that ran the
 baselines and the first seeds, another that ran a later seed on the same scenes and seeds.
 :func:`join_episodes` merges them, keeping an episode that two files both hold once when they
-agree and refusing them when they do not.
+agree and refusing them when they do not; a probe's policy, evaluated under its method's name,
+can be given a name of its own (:func:`as_variant`).
 
 Example (times in seconds; the learned method is 10 s faster in one episode and 30 s slower in
 the other):
@@ -32,6 +33,7 @@ the other):
 from __future__ import annotations
 
 import csv
+import dataclasses
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -80,19 +82,46 @@ def read_episodes(path: str | Path) -> list[EpisodeRecord]:
     return records
 
 
-def join_episodes(paths: Sequence[str | Path]) -> list[EpisodeRecord]:
-    """The episodes of every file in ``paths`` (see :func:`read_episodes`), in order; an
-    episode that several files hold is kept once.
+def as_variant(records: Sequence[EpisodeRecord], name: str, reference: str,
+               where: str) -> list[EpisodeRecord]:
+    """``records`` with the one method other than ``reference`` renamed ``name``: a probe's
+    policy, evaluated as ``rasls``, compared as a variant of its own beside the method it
+    varies.
 
     Raises:
-        ValueError: as :func:`read_episodes`, or two files that hold the same episode with
-            different figures (naming both files, the episode and the first field that differs).
+        ValueError: ``where`` (the evaluation) holds no such method or several.
+    """
+    others = sorted({r.method for r in records} - {reference})
+    if len(others) != 1:
+        raise ValueError(f"{where}: naming its method '{name}' needs exactly one method other "
+                         f"than {reference} in it, found {others or 'none'}")
+    return [r if r.method == reference else dataclasses.replace(r, method=name)
+            for r in records]
+
+
+def join_episodes(paths: Sequence[str | Path], variants: Sequence[str | None] | None = None,
+                  reference: str = "frontier") -> list[EpisodeRecord]:
+    """The episodes of every file in ``paths`` (see :func:`read_episodes`), in order; an
+    episode that several files hold is kept once. ``variants``, one per path, renames the
+    method of that evaluation (:func:`as_variant`; ``None`` keeps its names).
+
+    Raises:
+        ValueError: as :func:`read_episodes` and :func:`as_variant`, or two files that hold the
+            same episode with different figures (naming both files, the episode and the first
+            field that differs).
     """
     if not paths:
         raise ValueError("join_episodes: no evaluation given")
+    variants = list(variants) if variants is not None else [None] * len(paths)
+    if len(variants) != len(paths):
+        raise ValueError(f"join_episodes: {len(variants)} variant names for {len(paths)} "
+                         f"evaluations")
     joined: dict[EpisodeKey, tuple[EpisodeRecord, Path]] = {}
-    for path in paths:
-        for record in read_episodes(path):
+    for path, variant in zip(paths, variants, strict=True):
+        records = read_episodes(path)
+        if variant:
+            records = as_variant(records, variant, reference, str(path))
+        for record in records:
             key = episode_key(record)
             if key not in joined:
                 joined[key] = (record, Path(path))
