@@ -75,6 +75,16 @@ def test_only_episodes_with_the_same_seed_are_paired():
     assert "| dude | 1 | 1 |" in paired_markdown({"dude": alone}, "frontier")
 
 
+def test_a_reference_with_several_seeds_counts_with_its_mean_on_each_episode():
+    reference = [record("no_semantics", "a", 0, 100.0, policy="seed0"),
+                 record("no_semantics", "a", 0, 140.0, policy="seed1", success=False)]
+    row = paired_comparison([*reference, record("rasls", "a", 0, 110.0, policy="seed0")],
+                            "no_semantics")["rasls"]
+    assert row["time_s_difference"]["mean"] == pytest.approx(-10.0)  # 110 - (100 + 140) / 2
+    assert row["success_difference"]["mean"] == pytest.approx(0.5)
+    assert row["faster"] == 1 and row["paired_episodes"] == 1
+
+
 def test_a_missing_reference_is_refused_naming_the_methods():
     with pytest.raises(ValueError, match=r"'dude' is not among the episodes.*frontier"):
         paired_comparison(FRONTIER, "dude")

@@ -146,10 +146,17 @@ def _mean_with_interval(values_by_policy: dict[str, list[float]]) -> dict[str, f
     return {"mean": float(np.concatenate(groups).mean()), "low": low, "high": high}
 
 
-def _differences(pairs: dict[str, list[tuple[EpisodeRecord, EpisodeRecord]]],
-                 name: str) -> dict[str, list[float]]:
-    """Per policy, ``name`` of each episode less the reference's ``name`` of it."""
-    return {policy: [float(getattr(mine, name)) - float(getattr(theirs, name))
+Pairs = dict[str, list[tuple[EpisodeRecord, list[EpisodeRecord]]]]
+"""Per policy, each of its episodes with the reference's runs of the same episode."""
+
+
+def _reference_mean(runs: list[EpisodeRecord], name: str) -> float:
+    return float(np.mean([float(getattr(r, name)) for r in runs]))
+
+
+def _differences(pairs: Pairs, name: str) -> dict[str, list[float]]:
+    """Per policy, ``name`` of each episode less the reference's mean ``name`` of it."""
+    return {policy: [float(getattr(mine, name)) - _reference_mean(theirs, name)
                      for mine, theirs in episodes] for policy, episodes in pairs.items()}
 
 
@@ -164,7 +171,8 @@ def paired_comparison(records: Iterable[EpisodeRecord], reference: str) -> dict[
     method minus the reference), ``success_difference`` (the same, as a share of episodes),
     ``faster`` (episodes with a shorter time) and ``per_policy`` (over each policy's paired
     episodes: their number, its mean time, its mean time difference, its success rate). A
-    method none of whose episodes the reference ran has ``paired_episodes`` 0 and no
+    reference with several policies (training seeds) counts with its mean over them on each
+    episode. A method none of whose episodes the reference ran has ``paired_episodes`` 0 and no
     differences.
 
     Raises:
@@ -178,7 +186,10 @@ def paired_comparison(records: Iterable[EpisodeRecord], reference: str) -> dict[
     if reference not in methods:
         raise ValueError(f"paired_comparison: the reference method '{reference}' is not among "
                          f"the episodes (methods: {', '.join(methods)})")
-    base = {(r.scene, r.episode, r.seed): r for r in records if r.method == reference}
+    base: dict[tuple[str, int, int], list[EpisodeRecord]] = {}
+    for r in records:
+        if r.method == reference:
+            base.setdefault((r.scene, r.episode, r.seed), []).append(r)
     result: dict[str, dict] = {}
     for method in methods:
         if method == reference:
@@ -198,8 +209,9 @@ def paired_comparison(records: Iterable[EpisodeRecord], reference: str) -> dict[
             "path_m": float(np.mean([r.path_length_m for r in mine])),
             "decisions": float(np.mean([r.decision_steps for r in mine])),
         }
-        pairs = {p: [(r, base[(r.scene, r.episode, r.seed)]) for r in g
-                     if (r.scene, r.episode, r.seed) in base] for p, g in by_policy.items()}
+        pairs: Pairs = {p: [(r, base[(r.scene, r.episode, r.seed)]) for r in g
+                            if (r.scene, r.episode, r.seed) in base]
+                        for p, g in by_policy.items()}
         pairs = {p: v for p, v in pairs.items() if v}
         row["paired_episodes"] = sum(len(v) for v in pairs.values())
         if pairs:
@@ -207,7 +219,7 @@ def paired_comparison(records: Iterable[EpisodeRecord], reference: str) -> dict[
             row["time_s_difference"] = _mean_with_interval(time_difference)
             row["path_m_difference"] = _mean_with_interval(_differences(pairs, "path_length_m"))
             row["success_difference"] = _mean_with_interval(_differences(pairs, "success"))
-            row["faster"] = sum(r.exploration_time_s < b.exploration_time_s
+            row["faster"] = sum(r.exploration_time_s < _reference_mean(b, "exploration_time_s")
                                 for v in pairs.values() for r, b in v)
             row["per_policy"] = {p: {
                 "episodes": len(v),
