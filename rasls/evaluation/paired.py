@@ -5,7 +5,8 @@ Every method of an evaluation runs the same seeded episodes (episode ``e`` of a 
 and then averaged: the scene's size and the episode's noise, which spread the times far more
 than the methods do, cancel. :func:`paired_comparison` does that for the exploration time, the
 success and the path length: for each method and each of its policies (training seeds), the
-difference from the reference's run of the same scene, episode and seed; the mean over all of a
+difference from the reference's run of the same scene, episode and seed (its mean over its
+policies, when it has several); the mean over all of a
 method's paired episodes, with the 95 % cluster-bootstrap interval over its policies and
 episodes (:mod:`rasls.evaluation.intervals`); and in how many episodes it was faster.
 
