@@ -7,10 +7,10 @@ first policies, and another with a policy trained later. Their episodes are join
 that two of them hold must agree, and is counted once), and each method other than
 ``reference`` is compared with it on the episodes both ran (:mod:`rasls.evaluation.paired`):
 success and mean time with their 95 % intervals over policies and episodes, and the paired
-differences in time and success with theirs. A run written ``<dir>@<name>`` has its method
-(the one other than ``reference``) compared under ``name``: a probe's policy, evaluated as
-``rasls``, beside the ``rasls`` seeds of another evaluation. Prints the table; with ``out``,
-also writes ``paired.md`` and ``paired.json`` there.
+differences in time and success with theirs. A run written ``<dir>@<name>`` has its learned
+method compared under ``name``: a probe's policy, evaluated as ``rasls``, beside (or, with
+``reference=rasls``, against) the ``rasls`` seeds of another evaluation. Prints the table;
+with ``out``, also writes ``paired.md`` and ``paired.json`` there.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ class PairedArgs:
 
     runs: list[str] = field(default_factory=list)
     """Evaluation folders of rasls.evaluate (or their episodes.csv files) to join; <dir>@<name>
-    compares that evaluation's method under name."""
+    compares that evaluation's learned method under name."""
     reference: str = "frontier"
     """The method every other one is compared with."""
     out: str = ""
@@ -48,7 +48,7 @@ def main(args: PairedArgs) -> int:
     paths, variants = zip(*(run.rpartition("@")[::2] if "@" in run else (run, None)
                             for run in args.runs), strict=True)
     try:
-        records = join_episodes(paths, variants, args.reference)
+        records = join_episodes(paths, variants)
         comparison = paired_comparison(records, args.reference)
     except ValueError as err:
         print(f"rasls.paired: {err}", file=sys.stderr)

@@ -121,9 +121,13 @@ def test_a_probe_is_compared_under_its_own_name(tmp_path, capsys):
     table = capsys.readouterr().out
     assert "| rasls | 1 | 1 |" in table and "| rasls_probe | 1 | 1 |" in table
     assert "| -30.0 (-30.0..-30.0) |" in table  # 70 s against frontier's 100 s
-    both = write_csv(tmp_path / "both", [record("dude", "a", 0, 1.0), record("rasls", "a", 0, 2.0)])
-    with pytest.raises(ValueError, match=r"both: naming its method 'x' needs exactly one method "
-                                         r"other than frontier in it, found \['dude', 'rasls'\]"):
+    # Against the method it varies: the seeds' rasls is the reference, the probe keeps its name.
+    assert main([f"runs=[{seeds},{probe}@rasls_probe]", "reference=rasls"]) == 0
+    assert "| rasls_probe | 1 | 1 |" in capsys.readouterr().out
+    both = write_csv(tmp_path / "both", [record("ariadne", "a", 0, 1.0),
+                                         record("rasls", "a", 0, 2.0)])
+    with pytest.raises(ValueError, match=r"both: naming its method 'x' needs exactly one learned "
+                                         r"method in it, found \['ariadne', 'rasls'\]"):
         join_episodes([both], ["x"])
 
 

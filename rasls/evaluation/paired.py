@@ -43,6 +43,7 @@ import numpy as np
 
 from rasls.evaluation.episodes import EpisodeRecord
 from rasls.evaluation.intervals import mean_interval, success_interval
+from rasls.evaluation.methods import LEARNED
 
 EpisodeKey = tuple[str, str, str, int]
 """``(method, policy, scene, episode)``: one run of one policy in one seeded episode."""
@@ -83,25 +84,23 @@ def read_episodes(path: str | Path) -> list[EpisodeRecord]:
     return records
 
 
-def as_variant(records: Sequence[EpisodeRecord], name: str, reference: str,
-               where: str) -> list[EpisodeRecord]:
-    """``records`` with the one method other than ``reference`` renamed ``name``: a probe's
-    policy, evaluated as ``rasls``, compared as a variant of its own beside the method it
-    varies.
+def as_variant(records: Sequence[EpisodeRecord], name: str, where: str) -> list[EpisodeRecord]:
+    """``records`` with their one learned method (:data:`~rasls.evaluation.methods.LEARNED`)
+    renamed ``name``: a probe's policy, evaluated as ``rasls``, compared as a variant of its
+    own beside (or against) the method it varies. The baselines keep their names.
 
     Raises:
-        ValueError: ``where`` (the evaluation) holds no such method or several.
+        ValueError: ``where`` (the evaluation) holds no learned method or several.
     """
-    others = sorted({r.method for r in records} - {reference})
-    if len(others) != 1:
-        raise ValueError(f"{where}: naming its method '{name}' needs exactly one method other "
-                         f"than {reference} in it, found {others or 'none'}")
-    return [r if r.method == reference else dataclasses.replace(r, method=name)
-            for r in records]
+    learned = sorted({r.method for r in records} & set(LEARNED))
+    if len(learned) != 1:
+        raise ValueError(f"{where}: naming its method '{name}' needs exactly one learned method "
+                         f"in it, found {learned or 'none'}")
+    return [dataclasses.replace(r, method=name) if r.method in LEARNED else r for r in records]
 
 
 def join_episodes(paths: Sequence[str | Path], variants: Sequence[str | None] | None = None,
-                  reference: str = "frontier") -> list[EpisodeRecord]:
+                  ) -> list[EpisodeRecord]:
     """The episodes of every file in ``paths`` (see :func:`read_episodes`), in order; an
     episode that several files hold is kept once. ``variants``, one per path, renames the
     method of that evaluation (:func:`as_variant`; ``None`` keeps its names).
@@ -121,7 +120,7 @@ def join_episodes(paths: Sequence[str | Path], variants: Sequence[str | None] | 
     for path, variant in zip(paths, variants, strict=True):
         records = read_episodes(path)
         if variant:
-            records = as_variant(records, variant, reference, str(path))
+            records = as_variant(records, variant, str(path))
         for record in records:
             key = episode_key(record)
             if key not in joined:
