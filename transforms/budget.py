@@ -16,19 +16,20 @@ import torch
 from tensordict import TensorDictBase
 from tensordict.utils import NestedKey
 from torchrl.data import Bounded, TensorSpec
-from torchrl.envs.transforms import Transform
 
 from . import keys as K
+from .node_feature import NodeFeatureTransform
 
 
-class DecisionBudgetFeature(Transform):
+class DecisionBudgetFeature(NodeFeatureTransform):
     """``node_budget_feature`` ``float32 [N, 1]``: on each active node, the share of the
     episode's decision budget still left, ``max(budget - decision_step, 0) / budget`` (1 after
     a reset, ``1 / budget`` before the last decision); 0 on inactive nodes.
 
     Reads ``decision_step`` (``int64 [1]``) and the graph's ``node_mask`` (``bool [N]``, so it
     goes after :class:`~rasls.transforms.GraphAugmentation`); also applies to the root and
-    ``"next"`` of a stored transition (:meth:`forward`).
+    ``"next"`` of a stored transition
+    (:class:`~rasls.transforms.node_feature.NodeFeatureTransform`).
 
     Args:
         budget_steps: the episode's decision budget (the environment's
@@ -74,20 +75,6 @@ class DecisionBudgetFeature(Transform):
                                                        device=left.device))
         next_tensordict.set(self.out_keys[0], feature.unsqueeze(-1))
         return next_tensordict
-
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        """The feature of a stored transition (a replay-buffer sample): the root and its
-        ``"next"``."""
-        if self.in_keys[0] in tensordict.keys(True):
-            self._call(tensordict)
-        next_td = tensordict.get("next", None)
-        if next_td is not None and self.in_keys[0] in next_td.keys(True):
-            self._call(next_td)
-        return tensordict
-
-    def _reset(self, tensordict: TensorDictBase,
-               tensordict_reset: TensorDictBase) -> TensorDictBase:
-        return self._call(tensordict_reset)
 
     def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
         mask_key = self.in_keys[1]

@@ -21,11 +21,11 @@ import torch
 from tensordict import TensorDictBase
 from tensordict.utils import NestedKey
 from torchrl.data import Bounded, TensorSpec
-from torchrl.envs.transforms import Transform
 
 from rasls.config import SEMANTIC_NORMALIZATIONS, is_finite_number, require
 
 from .keys import NODE_CODES, NODE_MASK, NODE_SEMANTIC_FEATURE, NODE_XY, SEMANTIC
+from .node_feature import NodeFeatureTransform
 
 DEFAULT_PRIMES: tuple[int, ...] = (2, 3, 5, 7, 11, 13)
 """The primes of the six classes of ``rasls.scene.model.SEMANTIC_CLASSES``, in that order."""
@@ -244,7 +244,7 @@ def lattice_cell_index(node_xy: np.ndarray, map_shape: tuple[int, int],
     return cells, starts, empty
 
 
-class SemanticPrimeEncoding(Transform):
+class SemanticPrimeEncoding(NodeFeatureTransform):
     """Give each lattice node the prime code of the classes in the map cells it stands for.
 
     Reads ``in_keys`` = ``[semantic, node_xy, node_mask]``: the semantic layer (``uint8 [H, W]``
@@ -385,18 +385,9 @@ class SemanticPrimeEncoding(Transform):
             next_tensordict.set(self.out_keys[1], feature)
         return next_tensordict
 
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        """Encode a stored transition (a replay-buffer sample): the root and its ``"next"``."""
-        if self.semantic_key in tensordict.keys(True):
-            self._call(tensordict)
-        next_td = tensordict.get("next", None)
-        if next_td is not None and self.semantic_key in next_td.keys(True):
-            self._call(next_td)
-        return tensordict
-
-    def _reset(self, tensordict: TensorDictBase,
-               tensordict_reset: TensorDictBase) -> TensorDictBase:
-        return self._call(tensordict_reset)
+    @property
+    def trigger_key(self) -> NestedKey:
+        return self.semantic_key
 
     # ------------------------------------------------------------------ specs
     def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
