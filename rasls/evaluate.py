@@ -179,7 +179,8 @@ def main(args: EvaluateArgs) -> int:
 
     from rasls.env.simulation import map_grid_for
     from rasls.evaluation.methods import resolve_checkpoints
-    from rasls.evaluation.runner import PAIRED_REFERENCE, EpisodeFailed, evaluate
+    from rasls.evaluation.paired import PAIRED_FILE, PAIRED_TABLE_FILE, pairs_with_reference
+    from rasls.evaluation.runner import EpisodeFailed, evaluate
     from rasls.evaluation.summary import table_markdown
     from rasls.scene.occupancy_image import IMAGE_SUFFIXES
     from rasls.scene.resolve import resolve_scenes
@@ -216,8 +217,7 @@ def main(args: EvaluateArgs) -> int:
         print(f"{method}: success {100 * s['success_rate']:.1f}% over {s['episodes']} episodes, "
               f"mean final coverage {s['final_coverage_mean']:.3f}, "
               f"{s['planning_ms_per_decision']:.1f} ms planning per decision")
-    paired = ("paired.md, paired.json, " if PAIRED_REFERENCE in summary and len(summary) > 1
-              else "")
+    paired = f"{PAIRED_TABLE_FILE}, {PAIRED_FILE}, " if pairs_with_reference(summary) else ""
     print(f"wrote {out}/episodes.csv, summary.json, table.md, {paired}coverage.png, "
           f"trajectory_*.png, "
           f"{'animation_*.gif, ' if args.animations else ''}run.json")

@@ -15,7 +15,6 @@ with ``out``, also writes ``paired.md`` and ``paired.json`` there.
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,7 +42,12 @@ class PairedArgs:
 
 @command(PairedArgs, "rasls.paired", __doc__)
 def main(args: PairedArgs) -> int:
-    from rasls.evaluation.paired import join_episodes, paired_comparison, paired_markdown
+    from rasls.evaluation.paired import (
+        join_episodes,
+        paired_comparison,
+        paired_markdown,
+        write_paired,
+    )
 
     paths, variants = zip(*(run.rpartition("@")[::2] if "@" in run else (run, None)
                             for run in args.runs), strict=True)
@@ -53,16 +57,12 @@ def main(args: PairedArgs) -> int:
     except ValueError as err:
         print(f"rasls.paired: {err}", file=sys.stderr)
         return EXIT_USAGE
-    table = paired_markdown(comparison, args.reference)
-    print(table, end="")
+    print(paired_markdown(comparison, args.reference), end="")
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "paired.md").write_text(table)
-        (out / "paired.json").write_text(json.dumps(
-            {"reference": args.reference, "runs": args.runs, "methods": comparison},
-            indent=2) + "\n")
-        print(f"wrote {out / 'paired.md'}, {out / 'paired.json'}")
+        table, data = write_paired(out, comparison, args.reference, runs=args.runs)
+        print(f"wrote {table}, {data}")
     return 0
 
 

@@ -24,6 +24,8 @@ Planner = Callable[[TensorDictBase], TensorDictBase]
 Observer = Callable[[TensorDictBase], None]
 """Sees each stepped tensordict (an observation, its ``action`` and the ``next`` observation)."""
 
+EPISODES_FILE = "episodes.csv"
+"""The file of an evaluation's rows (one :class:`EpisodeRecord` each)."""
 CSV_DECIMALS = 4
 """Decimals kept in ``episodes.csv`` (the simulation's float32 figures carry no more)."""
 

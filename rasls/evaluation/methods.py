@@ -294,10 +294,9 @@ def _warn_about_world(name: str, path: Path, trained: Mapping[str, Any],
 def trained_budget_steps(trained: Mapping[str, Any]) -> int:
     """The decision budget of a policy's training world (its file's ``world``; the default
     episode's where the file does not record one)."""
-    episode = trained.get("episode", {})
-    default = EpisodeConfig().max_decision_steps
-    return int(episode.get("max_decision_steps", default)) if isinstance(episode, Mapping) \
-        else default
+    episode = trained.get("episode")
+    recorded = episode.get("max_decision_steps") if isinstance(episode, Mapping) else None
+    return EpisodeConfig().max_decision_steps if recorded is None else int(recorded)
 
 
 def _warn_about_budget(name: str, path: Path, meta: Mapping[str, Any],

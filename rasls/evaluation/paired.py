@@ -35,20 +35,26 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import json
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rasls.evaluation.episodes import EpisodeRecord
+from rasls.evaluation.episodes import EPISODES_FILE, EpisodeRecord
 from rasls.evaluation.intervals import mean_interval, success_interval
 from rasls.evaluation.methods import LEARNED
+from rasls.evaluation.summary import by_policy
 
 EpisodeKey = tuple[str, str, str, int]
 """``(method, policy, scene, episode)``: one run of one policy in one seeded episode."""
 AGREEING_FIELDS = ("seed", "success", "exploration_time_s", "path_length_m", "decision_steps")
 """What two files must agree on to hold the same episode."""
+PAIRED_REFERENCE = "frontier"
+"""The method an evaluation compares the others with, when it holds it and another method."""
+PAIRED_TABLE_FILE = "paired.md"
+PAIRED_FILE = "paired.json"
 
 
 def episode_key(record: EpisodeRecord) -> EpisodeKey:
@@ -65,7 +71,7 @@ def read_episodes(path: str | Path) -> list[EpisodeRecord]:
     """
     path = Path(path)
     if path.is_dir():
-        path = path / "episodes.csv"
+        path = path / EPISODES_FILE
     if not path.is_file():
         raise ValueError(f"{path}: no such file (give an evaluation folder of rasls.evaluate or "
                          f"its episodes.csv)")
@@ -136,14 +142,10 @@ def join_episodes(paths: Sequence[str | Path], variants: Sequence[str | None] | 
     return [record for record, _ in joined.values()]
 
 
-def _groups(values_by_policy: dict[str, list[float]]) -> list[np.ndarray]:
-    return [np.asarray(v, dtype=np.float64) for v in values_by_policy.values()]
-
-
 def _mean_with_interval(values_by_policy: dict[str, list[float]]) -> dict[str, float]:
-    groups = _groups(values_by_policy)
+    groups = list(values_by_policy.values())
     low, high = mean_interval(groups)
-    return {"mean": float(np.concatenate(groups).mean()), "low": low, "high": high}
+    return {"mean": float(np.mean(np.concatenate(groups))), "low": low, "high": high}
 
 
 Pairs = dict[str, list[tuple[EpisodeRecord, list[EpisodeRecord]]]]
@@ -195,23 +197,21 @@ def paired_comparison(records: Iterable[EpisodeRecord], reference: str) -> dict[
         if method == reference:
             continue
         mine = [r for r in records if r.method == method]
-        by_policy: dict[str, list[EpisodeRecord]] = {}
-        for r in mine:
-            by_policy.setdefault(r.policy, []).append(r)
+        groups = by_policy(mine)
         row: dict[str, Any] = {
-            "policies": list(by_policy), "episodes": len(mine),
+            "policies": list(groups), "episodes": len(mine),
             "success_rate": {"mean": float(np.mean([r.success for r in mine])),
                              **dict(zip(("low", "high"), success_interval(
-                                 [[r.success for r in g] for g in by_policy.values()]),
+                                 [[r.success for r in g] for g in groups.values()]),
                                         strict=True))},
             "time_s": _mean_with_interval({p: [r.exploration_time_s for r in g]
-                                           for p, g in by_policy.items()}),
+                                           for p, g in groups.items()}),
             "path_m": float(np.mean([r.path_length_m for r in mine])),
             "decisions": float(np.mean([r.decision_steps for r in mine])),
         }
         pairs: Pairs = {p: [(r, base[(r.scene, r.episode, r.seed)]) for r in g
                             if (r.scene, r.episode, r.seed) in base]
-                        for p, g in by_policy.items()}
+                        for p, g in groups.items()}
         pairs = {p: v for p, v in pairs.items() if v}
         row["paired_episodes"] = sum(len(v) for v in pairs.values())
         if pairs:
@@ -235,6 +235,23 @@ def _span(figure: dict[str, float], scale: float = 1.0, signed: bool = True) -> 
     sign = "+" if signed else ""
     return (f"{scale * figure['mean']:{sign}.1f} ({scale * figure['low']:{sign}.1f}.."
             f"{scale * figure['high']:{sign}.1f})")
+
+
+def pairs_with_reference(summary: dict[str, dict]) -> bool:
+    """Whether an evaluation (its ``summary``, keyed by method) compares its methods with
+    :data:`PAIRED_REFERENCE`: it holds that method and another."""
+    return PAIRED_REFERENCE in summary and len(summary) > 1
+
+
+def write_paired(out: Path, comparison: dict[str, dict], reference: str,
+                 **extra: object) -> tuple[Path, Path]:
+    """Write :data:`PAIRED_TABLE_FILE` (:func:`paired_markdown`) and :data:`PAIRED_FILE`
+    (``{"reference", **extra, "methods": comparison}``) into ``out``; returns both paths."""
+    table, data = out / PAIRED_TABLE_FILE, out / PAIRED_FILE
+    table.write_text(paired_markdown(comparison, reference))
+    data.write_text(json.dumps({"reference": reference, **extra, "methods": comparison},
+                               indent=2) + "\n")
+    return table, data
 
 
 def paired_markdown(comparison: dict[str, dict], reference: str) -> str:

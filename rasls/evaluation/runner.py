@@ -29,24 +29,23 @@ from tqdm import tqdm
 
 from rasls.config import WorldConfig
 from rasls.evaluation.animation import EpisodeRecorder, episode_title, write_episode_animations
-from rasls.evaluation.episodes import EpisodeRecord, bare_env, run_episode
+from rasls.evaluation.episodes import EPISODES_FILE, EpisodeRecord, bare_env, run_episode
 from rasls.evaluation.methods import Method
-from rasls.evaluation.paired import paired_comparison, paired_markdown
+from rasls.evaluation.paired import (
+    PAIRED_REFERENCE,
+    paired_comparison,
+    pairs_with_reference,
+    write_paired,
+)
 from rasls.evaluation.summary import plot_coverage, summarise, table_markdown
 from rasls.ray_extra import RayTarget
 from rasls.scene.model import Scene
 
-EPISODES_FILE = "episodes.csv"
 SUMMARY_FILE = "summary.json"
 TABLE_FILE = "table.md"
 COVERAGE_PLOT = "coverage.png"
 RUN_FILE = "run.json"
 """What was evaluated: methods and their policy files, scenes, episodes, seed, SLAM back end."""
-PAIRED_REFERENCE = "frontier"
-"""The method the others are compared with episode by episode (:mod:`rasls.evaluation.paired`)
-when the evaluation holds it and another method."""
-PAIRED_TABLE_FILE = "paired.md"
-PAIRED_FILE = "paired.json"
 
 
 TRAJECTORY_FOLDER = "trajectories"
@@ -281,11 +280,8 @@ def _evaluate(scenes: Sequence[Scene], methods: Sequence[Method], episodes: int,
     if records:
         (out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
         (out / TABLE_FILE).write_text(table_markdown(summary))
-        if PAIRED_REFERENCE in summary and len(summary) > 1:
-            comparison = paired_comparison(records, PAIRED_REFERENCE)
-            (out / PAIRED_TABLE_FILE).write_text(paired_markdown(comparison, PAIRED_REFERENCE))
-            (out / PAIRED_FILE).write_text(json.dumps(
-                {"reference": PAIRED_REFERENCE, "methods": comparison}, indent=2) + "\n")
+        if pairs_with_reference(summary):
+            write_paired(out, paired_comparison(records, PAIRED_REFERENCE), PAIRED_REFERENCE)
         plot_coverage(summary, out / COVERAGE_PLOT)
         pick_trajectory_plots(tasks, records, out)
         write_episode_animations({name: record for name, (_, record)

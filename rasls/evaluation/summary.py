@@ -22,7 +22,7 @@ def _stats(values: Sequence[float]) -> dict[str, float]:
             "std": float(a.std())}
 
 
-def _by_policy(records: Sequence[EpisodeRecord]) -> dict[str, list[EpisodeRecord]]:
+def by_policy(records: Sequence[EpisodeRecord]) -> dict[str, list[EpisodeRecord]]:
     groups: dict[str, list[EpisodeRecord]] = {}
     for r in records:
         groups.setdefault(r.policy, []).append(r)
@@ -49,7 +49,7 @@ def summarise(records: Sequence[EpisodeRecord], max_steps: int) -> dict[str, dic
         mine = [r for r in records if r.method == method]
         padded = np.array([(r.coverage_per_step + [r.coverage_per_step[-1]] * max_steps)
                            [:max_steps + 1] for r in mine])
-        groups = _by_policy(mine)
+        groups = by_policy(mine)
         summary[method] = {
             "episodes": len(mine),
             "success_rate": float(np.mean([r.success for r in mine])),
