@@ -12,7 +12,7 @@ def group_options(group: str) -> list[str]:
 
     Example:
         >>> group_options("chain")
-        ['paper', 'reach']
+        ['paper', 'reach', 'reach_path', 'reach_unvisited']
     """
     folder = resources.files(__name__).joinpath(group)
     return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir()

@@ -3,8 +3,9 @@
 defaults:
   - rasls_train_schema
   - env: office
-  # Decision slots at env.chain (reach | paper): the graph and what one decision can choose.
-  - chain: reach
+  # Decision slots at env.chain (reach_unvisited | reach | reach_path | paper): the graph and
+  # what one decision can choose.
+  - chain: reach_unvisited
   # Sensing profile at env.world (realistic | clean; stored by rasls.training.config): noise of
   # the lidar and the detector; env.world.* overrides apply after it.
   - world: realistic

@@ -866,9 +866,9 @@ SEMANTIC_NORMALIZATIONS: tuple[str, ...] = ("scaled", "log", "index")
 @dataclass
 class ChainConfig:
     """The standard transform chain (:mod:`rasls.env.chain`): the graph, the semantic code and
-    the reward terms. The defaults are the project's design (the reach slots, the travel term
-    per metre driven); the ``paper`` chain and experiment set the paper's graph and travel
-    term."""
+    the reward terms. The defaults are the project's design (the reach slots with the visited
+    nodes' slots masked, ``chain=reach_unvisited``; the travel term per metre driven); the
+    ``paper`` chain and experiment set the paper's graph and travel term."""
 
     lattice_rows: int = 30
     lattice_cols: int = 30
@@ -892,11 +892,12 @@ class ChainConfig:
     path_scale_m: float = 10.0
     """The path, metres, that makes the path feature 1 (it is capped at
     :data:`~rasls.transforms.viewpoint_graph.PATH_FEATURE_CAP`)."""
-    mask_visited_slots: bool = False
+    mask_visited_slots: bool = True
     """Make the decision slots of visited nodes invalid while a slot of an unvisited node is
     valid (a visited node sees no frontier, so a decision that targets one reveals nothing where
-    it ends; see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`). The paper has no
-    such mask; without it a policy can spend its decisions between two visited nodes."""
+    it ends; see :class:`~rasls.transforms.viewpoint_graph.ViewpointGraph`). On by default; the
+    paper has no such mask (``chain=paper``, and ``chain=reach`` keeps the reach slots without
+    it), and without it a policy can spend its decisions between two visited nodes."""
     budget_feature: bool = False
     """Give the policy the share of the episode's decision budget still left
     (``episode.max_decision_steps``) as a node feature, the same on every active node

@@ -114,11 +114,11 @@ class EvaluateArgs:
     checkpoint: str = ""
     """The learned methods' policy file, run folder, or folder of <method>.pt files (or of
     <method>_seed<N>.pt files, one per training seed)."""
-    slots: str = "reach"
-    """Decision-slot design the learned methods must have been trained on: reach (the default
-    chain), reach_path (reach with the graph-path node feature), reach_unvisited (reach with
-    the visited nodes' slots masked), paper (the 20 nearest neighbours) or any; a policy of
-    another design is refused."""
+    slots: str = "reach_unvisited"
+    """Decision-slot design the learned methods must have been trained on: reach_unvisited (the
+    default chain: the reach slots with the visited nodes' slots masked), reach (without the
+    mask), reach_path (reach with the graph-path node feature), paper (the 20 nearest
+    neighbours) or any; a policy of another design is refused."""
     out: str = "runs/evaluate"
     """Output folder."""
     workers: int = 0

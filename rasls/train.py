@@ -96,7 +96,17 @@ def resume_config(saved: dict[str, Any], composed: dict[str, Any], overrides: Se
     """The saved config of a resumed run with the command line's ``overrides`` applied, and the
     applied ones (key -> value). ``composed`` is the config Hydra composed with them; an
     override whose value equals the saved one is a no-op; one that changes a key outside
-    :data:`SAFE_ON_RESUME`, or a config group (``experiment=...``), raises ConfigError."""
+    :data:`SAFE_ON_RESUME`, or a config group (``experiment=...``), raises ConfigError.
+
+    A slot-design key that the saved config lacks (a run begun before the key existed) keeps
+    the value the run was trained with, :data:`~rasls.models.saved.LEGACY_CHAIN`, not today's
+    default, so that the resumed run goes on with the design its checkpoint learned."""
+    from rasls.models.saved import LEGACY_CHAIN
+
+    saved = copy.deepcopy(saved)
+    chain = _lookup(saved, "env.chain")
+    if isinstance(chain, dict):
+        saved["env"]["chain"] = {**LEGACY_CHAIN, **chain}
     applied: dict[str, Any] = {}
     refused: list[str] = []
     for override in OverridesParser.create().parse_overrides(list(overrides)):

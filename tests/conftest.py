@@ -158,12 +158,15 @@ class GrowingMapEnv(StubEnv):
 
 def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8,
                 far_order: str | None = "mixed", world: dict | None = None,
-                path_feature: bool | None = None, budget_feature: bool = False) -> Path:
+                path_feature: bool | None = None, budget_feature: bool = False,
+                mask_visited_slots: bool | None = True) -> Path:
     """An untrained ``<name>.pt`` policy file in ``folder`` on the standard chain (the default
-    decision slots, or the paper's with ``far_slots=0``; ``far_order=None`` leaves the order
-    out, as files written before it was a setting do, and so does ``path_feature=None`` the
-    path feature; ``budget_feature`` adds the decisions-left column; ``world`` is the training
-    world it records, by default pose-graph SLAM only)."""
+    decision slots, ``reach_unvisited``; the paper's are ``far_slots=0,
+    mask_visited_slots=False``); ``far_order=None`` leaves the order out, as files written
+    before it was a setting do, and so do ``path_feature=None`` the path feature and
+    ``mask_visited_slots=None`` the visited-slot mask; ``budget_feature`` adds the
+    decisions-left column; ``world`` is the training world it records, by default pose-graph
+    SLAM only)."""
     from rasls.models import make_actor, model_config, save_policy
 
     features = (5 if semantics else 4) + bool(path_feature) + budget_feature
@@ -175,6 +178,8 @@ def tiny_policy(folder: Path, name: str, semantics: bool, far_slots: int = 8,
         chain["path_feature"] = path_feature
     if budget_feature:
         chain["budget_feature"] = True
+    if mask_visited_slots is not None:
+        chain["mask_visited_slots"] = mask_visited_slots
     return save_policy(folder / f"{name}.pt", make_actor(model_config("cpu"), features, 20),
                        model_config("cpu"), features, 20,
                        chain,

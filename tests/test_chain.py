@@ -79,9 +79,9 @@ def test_the_path_feature_chain_adds_one_column_between_the_graph_and_the_semant
 def test_the_slot_design_names_the_path_feature_only_when_it_is_on():
     from rasls.env.chain import describe_slot_design, named_slot_design, slot_design
 
-    assert "path_feature" not in slot_design({}) and named_slot_design("reach") == slot_design({})
+    assert "path_feature" not in slot_design({})
     design = named_slot_design("reach_path")
-    assert design == {**slot_design({}), "path_feature": True, "path_scale_m": 10.0}
+    assert design == {**named_slot_design("reach"), "path_feature": True, "path_scale_m": 10.0}
     assert describe_slot_design(design).endswith(
         "most frontier per metre and most frontier in turn, graph paths per 10.0 m as a node "
         "feature")
@@ -107,8 +107,15 @@ def test_the_slot_design_names_the_visited_mask_only_when_it_is_on():
 
     assert "mask_visited_slots" not in slot_design({"mask_visited_slots": False})
     design = named_slot_design("reach_unvisited")
-    assert design == {**slot_design({}), "mask_visited_slots": True}
+    assert design == {**named_slot_design("reach"), "mask_visited_slots": True}
     assert describe_slot_design(design).endswith("in turn, visited nodes' slots masked")
+
+
+def test_the_default_chain_is_the_visited_slot_design():
+    from rasls.env.chain import named_slot_design, slot_design
+
+    assert slot_design({}) == named_slot_design("reach_unvisited")
+    assert slot_design(dataclasses.asdict(ChainConfig())) == named_slot_design("reach_unvisited")
 
 
 def test_the_finish_bonus_pays_the_decision_that_completes_the_exploration():

@@ -339,7 +339,8 @@ def test_method_errors_are_the_librarys_own_value_errors(tmp_path):
 def test_a_policy_of_another_slot_design_is_refused_naming_both(tmp_path, capsys):
     from rasls.evaluate import main
 
-    policy = tiny_policy(tmp_path, "rasls", semantics=True, far_slots=0)
+    policy = tiny_policy(tmp_path, "rasls", semantics=True, far_slots=0,
+                         mask_visited_slots=False)
     args = [f"scenes={_smallest_val_scene().source}", "methods=[rasls]", f"checkpoint={policy}",
             "world.episode.max_decision_steps=1", "world.slam.backend=oracle",
             "animations=false"]
@@ -356,7 +357,8 @@ def test_a_policy_with_the_path_feature_is_refused_on_the_reach_slots_and_runs_o
         tmp_path, capsys):
     from rasls.evaluate import main
 
-    policy = tiny_policy(tmp_path, "rasls", semantics=True, path_feature=True)
+    policy = tiny_policy(tmp_path, "rasls", semantics=True, path_feature=True,
+                         mask_visited_slots=False)
     args = [f"scenes={_smallest_val_scene().source}", "methods=[rasls]", f"checkpoint={policy}",
             "world.episode.max_decision_steps=1", "world.slam.backend=oracle",
             "animations=false"]
@@ -365,7 +367,7 @@ def test_a_policy_with_the_path_feature_is_refused_on_the_reach_slots_and_runs_o
     assert "graph paths per 10.0 m as a node feature" in err  # the file's chain, in words
     assert "'path_feature': True" in err
     assert main([*args, "slots=reach_path", f"out={tmp_path / 'own'}"]) == 0
-    # A file that does not record the feature predates it: the reach slots without it.
+    # A file that does not record the feature predates it: the default slots without it.
     old = tiny_policy(tmp_path / "old", "rasls", semantics=True)
     assert main([*args[:2], f"checkpoint={old}", *args[3:], f"out={tmp_path / 'old_out'}"]) == 0
 
@@ -384,12 +386,12 @@ def test_a_policy_trained_in_another_world_is_run_with_a_warning_naming_what_dif
                        world={**recorded, "slam": {"backend": "oracle"}})
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the whole recorded world, equal here: no warning
-        (method,) = resolve_checkpoints(["rasls"], str(same), "reach", world)
+        (method,) = resolve_checkpoints(["rasls"], str(same), "reach_unvisited", world)
     assert method.checkpoint == same
     recorded["lidar"]["max_range_m"] = 5.0
     other = tiny_policy(tmp_path / "other", "rasls", semantics=True, world=recorded)
     with pytest.warns(UserWarning) as caught:
-        resolve_checkpoints(["rasls"], str(other), "reach", world)
+        resolve_checkpoints(["rasls"], str(other), "reach_unvisited", world)
     (message,) = [str(w.message) for w in caught]
     assert "lidar.max_range_m: 5.0 in training, 3.5 here" in message
     assert "camera" not in message and "robot" not in message
@@ -423,10 +425,23 @@ def test_a_policy_that_sees_the_budget_runs_and_is_warned_under_another_budget(t
     assert int(row["decision_steps"]) >= 1
 
 
+def test_a_policy_without_the_visited_slot_mask_is_refused_by_the_default_naming_both(tmp_path):
+    from rasls.evaluation.methods import MethodError, resolve_checkpoints
+
+    for saved in (False, None):  # the reach design, and a file that predates the mask
+        reach = tiny_policy(tmp_path / str(saved), "rasls", semantics=True,
+                            mask_visited_slots=saved)
+        with pytest.raises(MethodError) as refused:
+            resolve_checkpoints(["rasls"], str(reach), "reach_unvisited")
+        assert "most frontier in turn, visited nodes' slots masked" in str(refused.value)
+        assert [m.name for m in resolve_checkpoints(["rasls"], str(reach), "reach")] == ["rasls"]
+
+
 def test_a_policy_of_the_earlier_far_target_order_is_refused_naming_both(tmp_path):
     from rasls.evaluation.methods import MethodError, resolve_checkpoints
 
-    legacy = tiny_policy(tmp_path, "rasls", semantics=True, far_order=None)
+    legacy = tiny_policy(tmp_path, "rasls", semantics=True, far_order=None,
+                         mask_visited_slots=None)
     with pytest.raises(MethodError) as refused:
         resolve_checkpoints(["rasls"], str(legacy), "reach")
     assert "8 far targets 1.5 m apart, most frontier first" in str(refused.value)

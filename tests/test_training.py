@@ -579,6 +579,23 @@ def test_resume_refuses_overrides_that_change_the_run(resumed_run, override, cap
     assert {p: p.stat().st_mtime_ns for p in run_dir.rglob("*")} == before
 
 
+def test_a_run_saved_before_a_slot_key_existed_resumes_with_the_design_it_trained_on():
+    from rasls.train import resume_config
+
+    saved = composed([])
+    assert saved["env"]["chain"]["mask_visited_slots"]  # today's default
+    for key in ("mask_visited_slots", "budget_feature", "far_order"):
+        del saved["env"]["chain"][key]
+    config, applied = resume_config(saved, composed([]), [])
+    chain = settings_from(config).env.chain
+    assert applied == {} and not chain.mask_visited_slots and not chain.budget_feature
+    assert chain.far_order == "utility" and chain.far_slots == 8  # kept where it was saved
+    assert "mask_visited_slots" not in saved["env"]["chain"]  # the saved config is not changed
+    same, _ = resume_config(saved, composed(["env.chain.mask_visited_slots=false"]),
+                            ["env.chain.mask_visited_slots=false"])
+    assert same == config  # asking for the value it trained with is no change
+
+
 def test_resume_says_what_it_resumed(tiny_run, tmp_path, capsys):
     import shutil
 
@@ -608,12 +625,13 @@ def test_every_shipped_experiment_is_tested_and_listed_by_help():
 @pytest.mark.parametrize(("overrides", "far_slots", "path_feature"), [
     ([], 8, False), (["chain=paper"], 0, False), (["experiment=paper"], 0, False),
     (["chain=paper", "env.chain.far_slots=4"], 4, False), (["chain=reach_path"], 8, True),
-    (["chain=reach_unvisited"], 8, False)])
+    (["chain=reach_unvisited"], 8, False), (["chain=reach"], 8, False)])
 def test_the_chain_group_picks_the_decision_slots(overrides, far_slots, path_feature):
     chain = settings_from(composed(overrides)).env.chain
     assert (chain.neighbours, chain.far_slots, chain.path_feature) == (20, far_slots,
                                                                        path_feature)
-    assert chain.mask_visited_slots == (overrides == ["chain=reach_unvisited"])
+    # The default is the visited-slot design; the paper's graph and the reach ablations lack it.
+    assert chain.mask_visited_slots == (overrides in ([], ["chain=reach_unvisited"]))
 
 
 def test_help_lists_the_decision_slot_designs(capsys):

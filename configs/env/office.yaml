@@ -15,7 +15,8 @@ world:
     max_decision_steps: 64
     episodes_per_scene: 5
 # rasls.env.chain.ChainConfig fields: the semantic code and the reward terms (the graph and its
-# decision slots come from the chain group: configs/chain/, `chain=reach` or `chain=paper`).
+# decision slots come from the chain group: configs/chain/, `chain=reach_unvisited` (the
+# default), `chain=reach`, `chain=reach_path` or `chain=paper`).
 chain:
   semantics: true
   map_reward_scale: 1.0

@@ -71,8 +71,8 @@ FAR_ORDER_WORDS = {"mixed": "most frontier per metre and most frontier in turn",
 
 
 def chain_designs() -> list[str]:
-    """The named decision-slot designs (``configs/chain/``): ``reach`` (the default) and
-    ``paper``."""
+    """The named decision-slot designs (``configs/chain/``): ``reach_unvisited`` (the default),
+    ``reach``, ``reach_path`` and ``paper``."""
     return group_options("chain")
 
 
@@ -95,7 +95,10 @@ def slot_design(chain: Mapping[str, Any]) -> dict[str, Any]:
     off, and ``mask_visited_slots`` and ``budget_feature`` where they are off.
 
     Example:
-        >>> slot_design({"far_slots": 0, "semantics": False})
+        >>> design = slot_design({"far_slots": 0, "semantics": False})
+        >>> design["far_slots"], design["mask_visited_slots"], "far_order" in design
+        (0, True, False)
+        >>> slot_design({"far_slots": 0, "mask_visited_slots": False})
         {'lattice_rows': 30, 'lattice_cols': 30, 'neighbours': 20, 'far_slots': 0}
     """
     defaults = dataclasses.asdict(ChainConfig())
@@ -114,10 +117,11 @@ def describe_slot_design(design: Mapping[str, Any]) -> str:
     """A slot design in words.
 
     Example:
-        >>> print(describe_slot_design(named_slot_design("reach")).replace(", ", ",\\n"))
+        >>> print(describe_slot_design(named_slot_design("reach_unvisited")).replace(", ", ",\\n"))
         30 x 30 lattice,
         20 slots: 12 nearest neighbours and 8 far targets 1.5 m apart,
-        most frontier per metre and most frontier in turn
+        most frontier per metre and most frontier in turn,
+        visited nodes' slots masked
         >>> describe_slot_design(named_slot_design("paper"))
         '30 x 30 lattice, 20 slots: the 20 nearest neighbours'
     """
