@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import copy
 import doctest
+import importlib
 import math
 
 import pytest
@@ -18,7 +19,6 @@ from torchrl.modules import MaskedCategorical, ProbabilisticActor
 from torchrl.objectives import DiscreteSACLoss, SoftUpdate
 
 import rasls.losses
-import rasls.losses.masked_sac
 from rasls.losses import MaskedDiscreteSACLoss, make_masked_sac_loss
 
 pytestmark = pytest.mark.filterwarnings("ignore:No target network updater")
@@ -138,8 +138,11 @@ def test_keyword_call_and_mask_key() -> None:
     assert {"valid", ("next", "valid")} <= set(loss.in_keys)
 
 
-def test_docstring_examples() -> None:
-    result = doctest.testmod(rasls.losses.masked_sac, optionflags=doctest.ELLIPSIS)
+@pytest.mark.parametrize("module", ["masked_sac", "shared_sac"])
+def test_docstring_examples(module: str) -> None:
+    """``losses/`` lies outside the doctest paths (it installs as ``rasls.losses``)."""
+    result = doctest.testmod(importlib.import_module(f"rasls.losses.{module}"),
+                             optionflags=doctest.ELLIPSIS)
     assert result.failed == 0 and result.attempted > 0
 
 

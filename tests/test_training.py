@@ -616,6 +616,16 @@ def test_a_refused_config_creates_no_run_folder(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_the_config_groups_docstring_example():
+    """``configs/`` lies outside the doctest paths (it installs as ``rasls.configs``)."""
+    import doctest
+
+    import rasls.configs
+
+    result = doctest.testmod(rasls.configs)
+    assert result.attempted > 0 and result.failed == 0
+
+
 def test_every_shipped_experiment_is_tested_and_listed_by_help():
     from rasls.train import experiments
 
