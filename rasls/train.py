@@ -99,21 +99,20 @@ def resume_config(saved: dict[str, Any], composed: dict[str, Any], overrides: Se
     :data:`SAFE_ON_RESUME`, or a config group (``experiment=...``), raises ConfigError.
 
     A slot-design key that the saved config lacks (a run begun before the key existed) keeps
-    the value the run was trained with, :data:`~rasls.models.saved.LEGACY_CHAIN`, not today's
-    default, so that the resumed run goes on with the design its checkpoint learned."""
-    from rasls.models.saved import LEGACY_CHAIN
+    the value the run was trained with (:func:`~rasls.models.saved.with_legacy_chain`), not
+    today's default, so that the resumed run goes on with the design its checkpoint learned."""
+    from rasls.models.saved import with_legacy_chain
 
-    saved = copy.deepcopy(saved)
-    chain = _lookup(saved, "env.chain")
-    if isinstance(chain, dict):
-        saved["env"]["chain"] = {**LEGACY_CHAIN, **chain}
+    config = copy.deepcopy(saved)
+    if isinstance(_lookup(config, "env.chain"), dict):
+        config["env"]["chain"] = with_legacy_chain(config["env"]["chain"])
     applied: dict[str, Any] = {}
     refused: list[str] = []
     for override in OverridesParser.create().parse_overrides(list(overrides)):
         key = override.key_or_group
         if key == "resume" or key.split(".")[0].split("/")[0] == "hydra":
             continue
-        asked, before = _lookup(composed, key), _lookup(saved, key)
+        asked, before = _lookup(composed, key), _lookup(config, key)
         if asked is not _ABSENT and asked == before:
             continue
         if asked is not _ABSENT and not override.is_delete() and _safe_on_resume(key):
@@ -124,7 +123,6 @@ def resume_config(saved: dict[str, Any], composed: dict[str, Any], overrides: Se
     if refused:
         raise ConfigError(f"resume: cannot change {', '.join(refused)} when resuming a run; "
                           f"a resumed run may change only {list(SAFE_ON_RESUME)}")
-    config = copy.deepcopy(saved)
     for key, value in applied.items():
         _assign(config, key, value)
     return config, applied

@@ -433,7 +433,11 @@ def test_a_policy_without_the_visited_slot_mask_is_refused_by_the_default_naming
                             mask_visited_slots=saved)
         with pytest.raises(MethodError) as refused:
             resolve_checkpoints(["rasls"], str(reach), "reach_unvisited")
-        assert "most frontier in turn, visited nodes' slots masked" in str(refused.value)
+        message = str(refused.value)
+        # The file's design (no mask) and the asked one (the mask), each as a dict and in words.
+        assert "'far_order': 'mixed'} (30 x 30 lattice" in message
+        assert "'mask_visited_slots': True} (30 x 30 lattice" in message
+        assert "most frontier in turn, visited nodes' slots masked" in message
         assert [m.name for m in resolve_checkpoints(["rasls"], str(reach), "reach")] == ["rasls"]
 
 

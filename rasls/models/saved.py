@@ -19,6 +19,7 @@ Everything but the weights is plain data (dicts, lists, strings, numbers), so a 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +33,19 @@ POLICY_FORMAT = "rasls-policy/1"
 
 LEGACY_CHAIN = {"far_slots": 0, "far_order": "utility", "path_feature": False,
                 "mask_visited_slots": False, "budget_feature": False}
-"""Chain settings of policy files that predate them (added where the file lacks the key)."""
+"""Chain settings of policy files (and run configs) that predate them (added where the file
+lacks the key)."""
+
+
+def with_legacy_chain(chain: Mapping[str, Any]) -> dict[str, Any]:
+    """``chain`` with each setting it lacks taken from :data:`LEGACY_CHAIN`: the value a policy
+    file or a run config written before that setting existed was trained with.
+
+    Example:
+        >>> with_legacy_chain({"far_slots": 8})["far_slots"], with_legacy_chain({})["far_slots"]
+        (8, 0)
+    """
+    return {**LEGACY_CHAIN, **chain}
 
 
 def save_policy(path: Path, actor: ProbabilisticActor, config: ModelConfig, num_features: int,
@@ -66,6 +79,6 @@ def load_policy(path: Path) -> tuple[ProbabilisticActor, dict[str, Any]]:
     except RuntimeError as err:
         raise ValueError(f"{path}: the weights do not match the saved model ({err})") from err
     meta = {key: saved[key] for key in ("model", "num_features", "k")}
-    meta["chain"] = {**LEGACY_CHAIN, **saved["chain"]}
+    meta["chain"] = with_legacy_chain(saved["chain"])
     meta["world"] = saved.get("world", {})
     return actor, meta
