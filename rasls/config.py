@@ -405,6 +405,14 @@ class NavigationConfig:
     max_corner_cut_m: float = 0.05
     """The pursuit point is pulled back so the robot cuts path corners by at most this (0: plain
     pure pursuit)."""
+    obstacle_layer_scans: int = 0
+    """The returns of this many most recent lidar scans also block the plan, inflated like
+    occupied cells, each laid at the SLAM's current estimate of the pose it was taken from
+    (:mod:`rasls.navigation.obstacle_layer`): a costmap's obstacle layer beside the SLAM map,
+    which keeps a box's corner that a grazing beam found where the map's update wore it away.
+    0 (the default): the map's obstacles alone. Under the default ``mapping.scan_update``
+    (``per_cell``) every recent return is already an occupied cell, so the layer matters only
+    with maps that draw faces thinner (``per_beam``, ``hit_offset_m``)."""
 
     def __post_init__(self) -> None:
         require_non_negative(self, "inflation_margin_m", "goal_snap_radius_m",
@@ -415,6 +423,7 @@ class NavigationConfig:
                 "must lie in [0, inflation_margin_m]", self.recovery_inflation_margin_m)
         require_positive(self, "goal_tolerance_m", "lookahead_m", "heading_tolerance_rad",
                          "replan_period_s", "timeout_s", "clearance_falloff_m", "turn_gain_per_s")
+        require_int(self, 0, "obstacle_layer_scans")
         require(0 < self.turn_resume_fraction <= 1, "NavigationConfig", "turn_resume_fraction",
                 "must lie in (0, 1]", self.turn_resume_fraction)
         require(isinstance(self.unknown_gap_cells, int) and self.unknown_gap_cells >= 0,

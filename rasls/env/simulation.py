@@ -29,6 +29,7 @@ from rasls.mapping.slam import (
     transform_points,
 )
 from rasls.navigation.costmap import inflate_for
+from rasls.navigation.obstacle_layer import RecentReturns
 from rasls.scene.explorable import ExplorableArea, explorable_area
 from rasls.scene.model import SEMANTIC_CLASSES, Scene
 from rasls.scene.raster import rasterize_scene
@@ -117,6 +118,8 @@ class OfficeSimulation:
                                       min_observations=config.mapping.semantic_min_observations)
         self.footprints = FootprintHistory()
         """Every detection in the frame of the SLAM pose it was seen from (redraws)."""
+        self.recent_returns = RecentReturns(config.navigation.obstacle_layer_scans)
+        """The navigator's obstacle layer: the last scans' returns, at their SLAM poses."""
         self.reset()
 
     def _on_map_grid(self, area: ExplorableArea) -> np.ndarray:
@@ -145,6 +148,7 @@ class OfficeSimulation:
         self._true_trajectory = [self.world.robot_pose]
         self.semantic.reset()
         self.footprints.reset()
+        self.recent_returns.reset()
         self._semantic_revision = self.slam.map_revision
         self.path_length_m = 0.0
         self.collisions = 0
@@ -162,8 +166,10 @@ class OfficeSimulation:
             odometry = noisy_odometry(relative_pose(self._last_odometry_pose, true_pose),
                                       self.config.odometry, self._odometry_rng)
             self._last_odometry_pose = true_pose
-            self.slam.update(odometry, self.lidar.scan(self._lidar_rng), true_pose=true_pose)
+            scan = self.lidar.scan(self._lidar_rng)
+            self.slam.update(odometry, scan, true_pose=true_pose)
             self._true_trajectory.append(true_pose)
+            self.recent_returns.add(self.slam.trajectory_length - 1, scan)
             if self.slam.map_revision != self._semantic_revision:
                 # The SLAM moved past poses: redraw the semantic layer at them, like the grid.
                 self.footprints.redraw(self.semantic, self.slam.trajectory)
@@ -214,10 +220,14 @@ class OfficeSimulation:
     def blocked(self, use_detections: bool = True, tight: bool = False) -> np.ndarray:
         """Cells the navigator must avoid: the belief's obstacles and (with ``use_detections``)
         the detected furniture footprints, inflated by the robot radius and margin (with
-        ``tight``, the recovery's smaller margin); unknown cells unless configured otherwise."""
-        footprints = self.semantic.bits > 0 if use_detections else None
+        ``tight``, the recovery's smaller margin), and the obstacle layer's recent returns
+        (``navigation.obstacle_layer_scans``); unknown cells unless configured otherwise."""
+        extra = self.semantic.bits > 0 if use_detections else None
+        if self.recent_returns.enabled:
+            returns = self.recent_returns.cells(self.slam.trajectory, self.grid)
+            extra = returns if extra is None else extra | returns
         return inflate_for(self.belief(), self.grid, self.config.robot, self.config.navigation,
-                           extra_obstacles=footprints, tight=tight)
+                           extra_obstacles=extra, tight=tight)
 
     def coverage(self, belief: np.ndarray | None = None) -> float:
         """Known-free explorable cells over the explorable cells (:attr:`explorable`): the
