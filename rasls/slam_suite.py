@@ -15,8 +15,10 @@ again under the oracle, and reports what ``python -m rasls.bench slam_suite=true
   excluded) under the pose graph over the same under the oracle, both over all offices, and
   ``decision_step_ratio_per_sim_s`` of the wall time per simulated second (the two back ends
   drive different paths, so steps can differ in length);
+- ``crashes``, ``oracle_crashes``: explorations under the pose graph / the oracle that ended
+  in a crash (``episode.crash_after_failures`` failed navigations in a row) short of success;
 - ``offices``: one row per office (layout, side, ATE, map accuracy and where its map is wrong
-  (:func:`~rasls.mapping.metrics.map_errors`), closures, steps).
+  (:func:`~rasls.mapping.metrics.map_errors`), closures, steps, crashed).
 """
 
 from __future__ import annotations
@@ -75,7 +77,8 @@ def suite_offices(count: int = len(SUITE_OFFICES)) -> list[Scene]:
 def explore_office(scene: Scene, config: WorldConfig, seed: int = 0) -> dict[str, object]:
     """One nearest-frontier episode in ``scene`` under ``config`` (to success, crash or the step
     budget); returns its ``steps``, ``step_s`` (summed wall seconds of ``env.step``),
-    ``sim_s`` (simulated seconds), ``coverage``, ``ate_m``, ``map_accuracy``, ``map_errors``
+    ``sim_s`` (simulated seconds), ``coverage``, ``crashed`` (ended by failed navigations short
+    of success), ``ate_m``, ``map_accuracy``, ``map_errors``
     (:func:`~rasls.mapping.metrics.map_errors` of the final belief) and, with the pose
     graph, ``loop_closures``, ``false_loop_closures`` and ``loop_error_max_m`` /
     ``loop_error_max_rad`` (the largest closure errors against the truth)."""
@@ -97,7 +100,10 @@ def explore_office(scene: Scene, config: WorldConfig, seed: int = 0) -> dict[str
         metrics = env.sim.slam_metrics()
         out: dict[str, object] = {
             "steps": steps, "step_s": step_s, "sim_s": float(td["episode_time_s"]),
-            "coverage": float(td["coverage"]), "ate_m": metrics["ate_rmse_m"],
+            "coverage": float(td["coverage"]),
+            "crashed": bool(td["terminated"])
+            and float(td["coverage"]) < config.episode.success_coverage,
+            "ate_m": metrics["ate_rmse_m"],
             "map_accuracy": metrics["map_accuracy"],
             "map_errors": map_errors(env.sim.belief(), env.sim.ground_truth.occupancy),
         }
@@ -146,6 +152,7 @@ def slam_suite_figures(offices: int = len(SUITE_OFFICES), seed: int = 0,
                 row.update(figures)
             else:
                 row["oracle_coverage"] = figures["coverage"]
+                row["oracle_crashed"] = figures["crashed"]
                 row["oracle_map_accuracy"] = figures["map_accuracy"]
                 row["oracle_map_errors"] = figures["map_errors"]
                 row["oracle_ate_m"] = figures["ate_m"]
@@ -161,6 +168,8 @@ def slam_suite_figures(offices: int = len(SUITE_OFFICES), seed: int = 0,
         "map_accuracy_min": float(min(float(r["map_accuracy"]) for r in rows)),
         "loop_closures": int(sum(int(r["loop_closures"]) for r in rows)),
         "false_loop_closures": int(sum(int(r["false_loop_closures"]) for r in rows)),
+        "crashes": sum(bool(r["crashed"]) for r in rows),
+        "oracle_crashes": sum(bool(r["oracle_crashed"]) for r in rows),
         "decision_step_ratio": (pg_s / max(pg_steps, 1)) / max(or_s / max(or_steps, 1), 1e-9),
         "decision_step_ratio_per_sim_s": (pg_s / max(pg_sim, 1e-9)) / max(or_s / max(or_sim,
                                                                                     1e-9), 1e-9),

@@ -172,10 +172,28 @@ def test_suite_figures_on_a_tiny_office():
     assert figures["false_loop_closures"] == 0
     assert 0.9 < figures["map_accuracy_min"] <= 1.0
     assert figures["decision_step_ratio"] > 0
+    assert row["crashed"] is row["oracle_crashed"] is False  # the budget ended both
+    assert figures["crashes"] == figures["oracle_crashes"] == 0
     # Where each map is wrong accounts for all of its inaccuracy.
     for prefix in ("", "oracle_"):
         assert sum(row[f"{prefix}map_errors"].values()) == pytest.approx(
             1.0 - row[f"{prefix}map_accuracy"])
+
+
+def test_the_suite_counts_the_crashes_of_each_back_end(monkeypatch):
+    from rasls import slam_suite
+
+    def fake_exploration(scene, world, seed):  # the oracle crashes in the first office only
+        crashed = world.slam.backend == "oracle" and scene.name == "first"
+        return {"steps": 4, "step_s": 1.0, "sim_s": 10.0, "coverage": 0.4 if crashed else 0.96,
+                "crashed": crashed, "ate_m": 0.0, "map_accuracy": 0.98, "map_errors": {},
+                "loop_closures": 0, "false_loop_closures": 0}
+
+    monkeypatch.setattr(slam_suite, "explore_office", fake_exploration)
+    scenes = [dataclasses_replace(_tiny_office(), name=name) for name in ("first", "second")]
+    figures = slam_suite_figures(scenes=scenes)
+    assert (figures["crashes"], figures["oracle_crashes"]) == (0, 1)
+    assert [row["oracle_crashed"] for row in figures["offices"]] == [True, False]
 
 
 def test_the_suite_explores_the_corridor_maps_when_asked(monkeypatch, capsys):
