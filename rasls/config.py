@@ -638,7 +638,7 @@ class SlamConfig:
     """...the nearest this many of them (0: index neighbours only)."""
     loop_candidates: int = 2
     """Candidates tried per attempt (the nearest, then the oldest within ``loop_radius_m``),
-    until one is accepted."""
+    until one is accepted: 1 or 2, since there are no others."""
     loop_window_xy_m: float = 0.3
     """Loop-closure search half-width in x and y (the drift it can correct)."""
     loop_window_yaw_rad: float = 0.2
@@ -759,6 +759,8 @@ class SlamConfig:
                           ("loop_submap_max_keyframes", 0), ("loop_candidates", 1),
                           ("loop_extra_iterations", 0)):
             require_int(self, low, name)
+        require(self.loop_candidates <= 2, "SlamConfig", "loop_candidates",
+                "must be 1 or 2 (the nearest, then the oldest candidate)", self.loop_candidates)
         require(self.match_covariance_max_ratio >= 1, "SlamConfig", "match_covariance_max_ratio",
                 "must be at least 1", self.match_covariance_max_ratio)
         require(self.manhattan_min_contrast >= 1, "SlamConfig", "manhattan_min_contrast",

@@ -601,6 +601,7 @@ def test_defaults_keep_the_oracle():
                                                r"an integer"),
     ({"slam": {"match_window_yaw_rad": 4.0}}, r"^slam\.match_window_yaw_rad = 4\.0: must"),
     ({"slam": {"loop_robust_kernel": "tukey"}}, r"^slam\.loop_robust_kernel = 'tukey'"),
+    ({"slam": {"loop_candidates": 4}}, r"^slam\.loop_candidates = 4: must be 1 or 2"),
     ({"slam": {"loop_closure": "sometimes"}}, r"^slam\.loop_closure = 'sometimes': must be "
                                               r"true or false"),
     ({"slam": {"keyframes": 3}}, r"^slam\.keyframes: unknown key; known keys here: backend"),
