@@ -9,8 +9,10 @@ that two of them hold must agree, and is counted once), and each method other th
 success and mean time with their 95 % intervals over policies and episodes, and the paired
 differences in time and success with theirs. A run written ``<dir>@<name>`` has its learned
 method compared under ``name``: a probe's policy, evaluated as ``rasls``, beside (or, with
-``reference=rasls``, against) the ``rasls`` seeds of another evaluation. Prints the table;
-with ``out``, also writes ``paired.md`` and ``paired.json`` there.
+``reference=rasls``, against) the ``rasls`` seeds of another evaluation; ``<dir>@<name>/<policy>``
+also labels its policy, so that one design's seeds, evaluated one at a time, join as the
+policies of one method (``a@rasls_budget/seed0,b@rasls_budget/seed1``). Prints the table; with
+``out``, also writes ``paired.md`` and ``paired.json`` there.
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ class PairedArgs:
 
     runs: list[str] = field(default_factory=list)
     """Evaluation folders of rasls.evaluate (or their episodes.csv files) to join; <dir>@<name>
-    compares that evaluation's learned method under name."""
+    compares that evaluation's learned method under name, <dir>@<name>/<policy> also labels its
+    policy."""
     reference: str = "frontier"
     """The method every other one is compared with."""
     out: str = ""

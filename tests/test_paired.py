@@ -131,6 +131,25 @@ def test_a_probe_is_compared_under_its_own_name(tmp_path, capsys):
         join_episodes([both], ["x"])
 
 
+def test_probes_evaluated_one_seed_at_a_time_join_as_the_seeds_of_one_method(tmp_path, capsys):
+    first = write_csv(tmp_path / "first", [*FRONTIER[:2], record("rasls", "a", 0, 90.0),
+                                           record("rasls", "a", 1, 100.0)])
+    second = write_csv(tmp_path / "second", [record("rasls", "a", 0, 70.0),
+                                             record("rasls", "a", 1, 80.0)])
+    with pytest.raises(ValueError, match=r"disagree on exploration_time_s"):
+        join_episodes([first, second], ["probe", "probe"])  # one label, two policies
+    joined = join_episodes([first, second], ["probe/seed0", "probe/seed1"])
+    row = paired_comparison(joined, "frontier")["probe"]
+    # Against frontier's 100 and 120 s: -10 and -20 s for seed 0, -30 and -40 s for seed 1.
+    assert row["policies"] == ["seed0", "seed1"] and row["paired_episodes"] == 4
+    assert row["time_s_difference"]["mean"] == pytest.approx(-25.0)
+    assert main([f"runs=[{first}@probe/seed0,{second}@probe/seed1]"]) == 0
+    assert "| probe | 2 | 4 |" in capsys.readouterr().out
+    for bad in ("probe/", "/seed0"):
+        with pytest.raises(ValueError, match=f"first: a variant is named .*got '{bad}'"):
+            join_episodes([first], [bad])
+
+
 def test_disagreeing_evaluations_are_refused_naming_both_files(tmp_path):
     first = write_csv(tmp_path / "first", FRONTIER)
     other = write_csv(tmp_path / "other", [record("frontier", "a", 0, 101.0)])

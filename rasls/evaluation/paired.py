@@ -14,7 +14,7 @@ The episodes may come from several evaluations (``episodes.csv`` files): one tha
 baselines and the first seeds, another that ran a later seed on the same scenes and seeds.
 :func:`join_episodes` merges them, keeping an episode that two files both hold once when they
 agree and refusing them when they do not; a probe's policy, evaluated under its method's name,
-can be given a name of its own (:func:`as_variant`).
+can be given a name of its own, and a policy label (:func:`as_variant`).
 
 Example (times in seconds; the learned method is 10 s faster in one episode and 30 s slower in
 the other):
@@ -93,16 +93,34 @@ def read_episodes(path: str | Path) -> list[EpisodeRecord]:
 def as_variant(records: Sequence[EpisodeRecord], name: str, where: str) -> list[EpisodeRecord]:
     """``records`` with their one learned method (:data:`~rasls.evaluation.methods.LEARNED`)
     renamed ``name``: a probe's policy, evaluated as ``rasls``, compared as a variant of its
-    own beside (or against) the method it varies. The baselines keep their names.
+    own beside (or against) the method it varies. The baselines keep their names. A name
+    written ``<name>/<policy>`` also labels that method's policy ``policy``, so that probes
+    of one design evaluated one seed at a time join as the seeds of one method.
 
     Raises:
-        ValueError: ``where`` (the evaluation) holds no learned method or several.
+        ValueError: ``where`` (the evaluation) holds no learned method or several, or the
+            name or the policy label is empty.
+
+    Example:
+        >>> from rasls.evaluation.episodes import EpisodeRecord
+        >>> probe = EpisodeRecord(method="rasls", scene="a", episode=0, seed=0, success=True,
+        ...                       crashed=False, final_coverage=0.96, decision_steps=9,
+        ...                       exploration_time_s=90.0, path_length_m=20.0, collisions=0,
+        ...                       planning_ms_per_decision=1.0)
+        >>> (renamed,) = as_variant([probe], "rasls_budget/seed1", "probe")
+        >>> renamed.method, renamed.policy
+        ('rasls_budget', 'seed1')
     """
+    name, labelled, policy = name.partition("/")
+    if not name or (labelled and not policy):
+        raise ValueError(f"{where}: a variant is named '<name>' or '<name>/<policy>', got "
+                         f"'{name}{labelled}{policy}'")
     learned = sorted({r.method for r in records} & set(LEARNED))
     if len(learned) != 1:
         raise ValueError(f"{where}: naming its method '{name}' needs exactly one learned method "
                          f"in it, found {learned or 'none'}")
-    return [dataclasses.replace(r, method=name) if r.method in LEARNED else r for r in records]
+    renamed = {"method": name, **({"policy": policy} if policy else {})}
+    return [dataclasses.replace(r, **renamed) if r.method in LEARNED else r for r in records]
 
 
 def join_episodes(paths: Sequence[str | Path], variants: Sequence[str | None] | None = None,
