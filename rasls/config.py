@@ -410,9 +410,9 @@ class NavigationConfig:
     occupied cells, each laid at the SLAM's current estimate of the pose it was taken from
     (:mod:`rasls.navigation.obstacle_layer`): a costmap's obstacle layer beside the SLAM map,
     which keeps a box's corner that a grazing beam found where the map's update wore it away.
-    0 (the default): the map's obstacles alone. Under the default ``mapping.scan_update``
-    (``per_cell``) every recent return is already an occupied cell, so the layer matters only
-    with maps that draw faces thinner (``per_beam``, ``hit_offset_m``)."""
+    0 (the default): the map's obstacles alone. Meant for map updates that draw faces thinner
+    (``mapping.scan_update=per_beam``, ``mapping.hit_offset_m``), where it was measured (the
+    README's *The navigator's obstacle layer*)."""
 
     def __post_init__(self) -> None:
         require_non_negative(self, "inflation_margin_m", "goal_snap_radius_m",
